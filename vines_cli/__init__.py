@@ -1,0 +1,1 @@
+"""The ``vines`` command: one entry point whose subcommands live in the packages they use."""

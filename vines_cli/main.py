@@ -1,0 +1,64 @@
+"""``vines`` command line: assembles the subcommands each package registers.
+
+Each entry names a module with ``add_parser(subparsers)``; the parser it adds sets
+``func(args) -> int``. Modules keep heavy imports (rclpy, matplotlib) inside ``func`` so
+that ``vines --help`` and the headless commands start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+import warnings
+
+from vines_msgs_py.errors import VinesError
+
+SUBCOMMAND_MODULES = (
+    "vines_decay_analyzer.cli_theory",  # theory, design
+    "vines_rig_sim.cli",  # simulate
+    "vines_pll_node.cli",  # backbone-steps
+    "vines_cli.run",  # run
+    "vines_decay_analyzer.cli_backbone",  # backbone, bag
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="vines",
+        description="Virtual LO-VI NES rig: theory, design, simulation, ROS 2 runs, analysis.",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for module_name in SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(module_name)
+        except ModuleNotFoundError as exc:
+            if exc.name != module_name:
+                raise
+            continue  # subcommand not built yet
+        module.add_parser(subparsers)
+    return parser
+
+
+def _format_warning(message, category, filename, lineno, line=None) -> str:
+    return f"vines: warning: {message}\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    warnings.formatwarning = _format_warning
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except VinesError as exc:
+        print(f"vines {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"vines {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

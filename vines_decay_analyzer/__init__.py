@@ -1,0 +1,1 @@
+"""Decay analyzer: closed-form theory, design rules, backbone extraction, MCAP recording."""

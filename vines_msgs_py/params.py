@@ -1,0 +1,285 @@
+"""The rig parameter model shared by every vines package.
+
+Physical parameters (SI, Eqs. 1-2): primary mass ``M`` [kg], damping ``c`` [N s/m],
+stiffness ``k`` [N/m], particle mass ``m`` [kg], half cavity width ``b`` [m] and Newton's
+coefficient of restitution ``r`` [-]. The paper's Table 1 is the default.
+
+Normalized set (Eqs. 3-6, 40): eps = m/M, omega0 = sqrt(k/M), lambda = c/(m omega0),
+R = (1-r)/(1+r); G = E/(eps b), Omega = omega/omega0, tau = omega0 t, and the barycentric
+coordinates v = (q1 + eps q2)/b, w = (q1 - q2)/b with primes d/dtau.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from vines_msgs_py.errors import VinesError
+
+EPSILON_SMALL_LIMIT = 0.1
+"""Above this mass ratio the first-order multiple scales analysis is not reliable."""
+
+
+class ParameterError(VinesError, ValueError):
+    """A rig parameter is outside its allowed range (the message names it and the range)."""
+
+
+class ParameterWarning(UserWarning):
+    """The parameters are valid but outside the range where the paper's analysis holds."""
+
+
+def _check_finite(name: str, value: Any) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} must be finite, got {value}")
+    return value
+
+
+def _check_positive(name: str, value: Any, unit: str) -> float:
+    value = _check_finite(name, value)
+    if value <= 0.0:
+        raise ParameterError(f"{name} must be > 0 {unit}, got {value}")
+    return value
+
+
+@dataclass(frozen=True)
+class RigParameters:
+    """Physical LO-VI NES parameters in SI units; validated on construction."""
+
+    M: float = 3.807
+    c: float = 2.53
+    k: float = 11.68e3
+    m: float = 0.032
+    b: float = 0.015
+    r: float = 0.65
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "M", _check_positive("M", self.M, "kg"))
+        set_(self, "k", _check_positive("k", self.k, "N/m"))
+        set_(self, "m", _check_positive("m", self.m, "kg"))
+        set_(self, "b", _check_positive("b", self.b, "m"))
+        c = _check_finite("c", self.c)
+        if c < 0.0:
+            raise ParameterError(f"c must be >= 0 N s/m, got {c}")
+        set_(self, "c", c)
+        r = _check_finite("r", self.r)
+        if not 0.0 <= r <= 1.0:
+            raise ParameterError(f"r must lie in [0, 1], got {r}")
+        set_(self, "r", r)
+
+    # --- normalized parameters, Eqs. (3) and (40) ---
+    @property
+    def epsilon(self) -> float:
+        """Mass ratio eps = m/M (3)."""
+        return self.m / self.M
+
+    @property
+    def omega0(self) -> float:
+        """Undamped natural frequency of the LO, omega0 = sqrt(k/M) [rad/s] (3)."""
+        return math.sqrt(self.k / self.M)
+
+    @property
+    def lam(self) -> float:
+        """Normalized damping lambda = c/(m omega0) (3)."""
+        return self.c / (self.m * self.omega0)
+
+    @property
+    def R(self) -> float:
+        """Restitution parameter R = (1-r)/(1+r) (40)."""
+        return (1.0 - self.r) / (1.0 + self.r)
+
+    def analysis_warnings(self) -> list[str]:
+        """Reasons why the paper's first-order 2-IPP analysis may not hold for this rig."""
+        notes = []
+        if self.epsilon > EPSILON_SMALL_LIMIT:
+            notes.append(
+                f"mass ratio eps = {self.epsilon:.3g} is not small (> {EPSILON_SMALL_LIMIT}): "
+                "the first-order multiple scales analysis loses accuracy"
+            )
+        if self.r == 0.0:
+            notes.append(
+                "r = 0 is a plastic impact (R = 1): the particle sticks to the wall and the "
+                "2-impacts-per-period analysis does not apply"
+            )
+        return notes
+
+    def warn_if_outside_analysis(self) -> None:
+        for note in self.analysis_warnings():
+            warnings.warn(note, ParameterWarning, stacklevel=2)
+
+    # --- conversions physical <-> normalized, Eqs. (3)-(6) ---
+    def G_from_E(self, E: float | np.ndarray) -> float | np.ndarray:
+        """Normalized forcing level G = E/(eps b) from the base amplitude E [m] (3)."""
+        return E / (self.epsilon * self.b)
+
+    def E_from_G(self, G: float | np.ndarray) -> float | np.ndarray:
+        """Base displacement amplitude E = eps G b [m] (3)."""
+        return self.epsilon * G * self.b
+
+    def Omega_from_omega(self, omega: float | np.ndarray) -> float | np.ndarray:
+        return omega / self.omega0
+
+    def omega_from_Omega(self, Omega: float | np.ndarray) -> float | np.ndarray:
+        return Omega * self.omega0
+
+    def sigma_from_Omega(self, Omega: float | np.ndarray) -> float | np.ndarray:
+        """Detuning sigma from Omega = 1 + sigma eps (24)."""
+        return (Omega - 1.0) / self.epsilon
+
+    def Omega_from_sigma(self, sigma: float | np.ndarray) -> float | np.ndarray:
+        return 1.0 + sigma * self.epsilon
+
+    def tau_from_t(self, t: float | np.ndarray) -> float | np.ndarray:
+        """Dimensionless time tau = omega0 t (5)."""
+        return self.omega0 * t
+
+    def t_from_tau(self, tau: float | np.ndarray) -> float | np.ndarray:
+        return tau / self.omega0
+
+    def to_normalized_state(self, q1, q1_dot, q2, q2_dot):
+        """(q1, q1', q2, q2') in SI -> (v, w, v', w') of Eqs. (4)-(6), primes d/dtau."""
+        eps, b, w0 = self.epsilon, self.b, self.omega0
+        v = (q1 + eps * q2) / b
+        w = (q1 - q2) / b
+        v_prime = (q1_dot + eps * q2_dot) / (b * w0)
+        w_prime = (q1_dot - q2_dot) / (b * w0)
+        return v, w, v_prime, w_prime
+
+    def from_normalized_state(self, v, w, v_prime, w_prime):
+        """(v, w, v', w') -> (q1, q1', q2, q2') in SI; inverse of :meth:`to_normalized_state`."""
+        eps, b, w0 = self.epsilon, self.b, self.omega0
+        q1 = b * (v + eps * w) / (1.0 + eps)
+        q2 = b * (v - w) / (1.0 + eps)
+        q1_dot = b * w0 * (v_prime + eps * w_prime) / (1.0 + eps)
+        q2_dot = b * w0 * (v_prime - w_prime) / (1.0 + eps)
+        return q1, q1_dot, q2, q2_dot
+
+    @classmethod
+    def from_normalized(
+        cls, *, epsilon: float, lam: float, omega0: float, R: float, M: float, b: float
+    ) -> RigParameters:
+        """Physical parameters from (eps, lambda, omega0, R) and the scales M [kg], b [m]."""
+        epsilon = _check_positive("epsilon", epsilon, "")
+        omega0 = _check_positive("omega0", omega0, "rad/s")
+        lam = _check_finite("lambda", lam)
+        if lam < 0.0:
+            raise ParameterError(f"lambda must be >= 0, got {lam}")
+        R = _check_finite("R", R)
+        if not 0.0 <= R <= 1.0:
+            raise ParameterError(f"R must lie in [0, 1] (r in [0, 1]), got {R}")
+        M = _check_positive("M", M, "kg")
+        m = epsilon * M
+        return cls(M=M, c=lam * m * omega0, k=M * omega0**2, m=m, b=b, r=(1.0 - R) / (1.0 + R))
+
+    def normalized(self) -> dict[str, float]:
+        return {"epsilon": self.epsilon, "lambda": self.lam, "omega0": self.omega0, "R": self.R}
+
+    def as_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @classmethod
+    def from_mapping(cls, values: dict[str, Any], *, where: str = "rig") -> RigParameters:
+        """Build from a mapping of physical parameter names; unknown names are an error."""
+        allowed = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - allowed)
+        if unknown:
+            raise ParameterError(
+                f"unknown {where} parameter(s) {', '.join(unknown)}; "
+                f"allowed: {', '.join(sorted(allowed))}"
+            )
+        return cls(**values)
+
+
+TABLE1 = RigParameters()
+"""The paper's Table 1 rig."""
+
+
+def flatten_ros_parameters(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested ROS parameter dicts -> dotted names, as ROS does for params files."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(flatten_ros_parameters(value, prefix=f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+def read_params_file(path: str | Path, node_name: str | None = None) -> dict[str, Any]:
+    """Read a ROS params file (``<node>: ros__parameters: ...``) into dotted names.
+
+    Parameters under ``/**`` apply to every node; the named node's own section overrides them.
+    With ``node_name=None`` every section is merged in file order.
+    """
+    import yaml
+
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"params file not found: {path}") from None
+    except yaml.YAMLError as exc:
+        raise ParameterError(f"params file {path} is not valid YAML: {exc}") from None
+    if not isinstance(document, dict):
+        raise ParameterError(f"params file {path} must map node names to 'ros__parameters'")
+    merged: dict[str, Any] = {}
+    for section_name, section in document.items():
+        if not isinstance(section, dict) or "ros__parameters" not in section:
+            raise ParameterError(
+                f"params file {path}: section {section_name!r} has no 'ros__parameters'"
+            )
+        name = str(section_name).lstrip("/")
+        if node_name is None or name in ("**", node_name):
+            merged.update(flatten_ros_parameters(section["ros__parameters"] or {}))
+    return merged
+
+
+def rig_from_flat(flat: dict[str, Any], base: RigParameters = TABLE1) -> RigParameters:
+    """Apply the ``rig.<name>`` entries of a dotted parameter dict onto ``base``."""
+    values = base.as_dict()
+    overrides = {k[len("rig.") :]: v for k, v in flat.items() if k.startswith("rig.")}
+    values.update(overrides)
+    return RigParameters.from_mapping(values)
+
+
+def load_rig(params_file: str | Path | None = None, **overrides: float | None) -> RigParameters:
+    """Table 1, then a params file's ``rig.*`` entries, then explicit overrides (e.g. CLI flags)."""
+    rig = TABLE1
+    if params_file is not None:
+        rig = rig_from_flat(read_params_file(params_file), rig)
+    given = {k: v for k, v in overrides.items() if v is not None}
+    if given:
+        rig = RigParameters.from_mapping({**rig.as_dict(), **given})
+    return rig
+
+
+def add_rig_arguments(parser) -> None:
+    """Add ``--params FILE`` and one flag per physical parameter to an argparse parser."""
+    group = parser.add_argument_group("rig parameters (SI; default: the paper's Table 1)")
+    group.add_argument("--params", metavar="FILE", help="ROS params file with rig.* entries")
+    for name, unit in (("M", "kg"), ("c", "N s/m"), ("k", "N/m"), ("m", "kg"), ("b", "m")):
+        group.add_argument(f"--{name}", type=float, metavar="X", help=f"{name} [{unit}]")
+    group.add_argument("--r", type=float, metavar="X", help="coefficient of restitution [-]")
+
+
+def rig_from_args(args) -> RigParameters:
+    """The rig selected by the :func:`add_rig_arguments` flags."""
+    return load_rig(
+        args.params,
+        M=args.M,
+        c=args.c,
+        k=args.k,
+        m=args.m,
+        b=args.b,
+        r=args.r,
+    )
