@@ -1,0 +1,220 @@
+"""The result of a backbone extraction and its comparisons with the theory (Secs. 5.2, 6).
+
+Residuals in σ are measured minus reference at the same C̃: against the corrected backbone (66)
+on the stable right branch, and optionally against the phase-resonance (stepped-PLL) backbone.
+``*_median`` is the signed median (negative: the free-decay backbone lies below), ``*_max`` the
+largest absolute value, both over the active points.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vines_decay_analyzer import theory
+
+Array = NDArray[np.float64]
+
+
+def _finite_or_none(value: float | None) -> float | None:
+    """JSON-friendly float: None for a missing or non-finite value."""
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value)
+
+
+@dataclass(frozen=True)
+class BackbonePoint:
+    """One envelope peak: time t [s], C̃ = Ĉ², Ω̂, σ̂ = (Ω̂ - 1)/ε, regime, σ of (66)."""
+
+    t: float
+    C2: float
+    Omega: float
+    sigma: float
+    regime: str
+    sigma_theory: float | None
+    B: float | None
+    """Mean NES amplitude of the impacts in the point's period (None without impacts)."""
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "t": self.t,
+            "C2": self.C2,
+            "Omega": self.Omega,
+            "sigma": self.sigma,
+            "regime": self.regime,
+            "sigma_theory": _finite_or_none(self.sigma_theory),
+            "B": _finite_or_none(self.B),
+        }
+
+
+@dataclass(frozen=True)
+class ResidualStats:
+    """Signed median and largest absolute residual over ``count`` values."""
+
+    median: float | None
+    max: float | None
+    count: int
+
+    @classmethod
+    def of(cls, residuals: Array) -> ResidualStats:
+        residuals = np.asarray(residuals, dtype=float)
+        residuals = residuals[np.isfinite(residuals)]
+        if residuals.size == 0:
+            return cls(None, None, 0)
+        return cls(float(np.median(residuals)), float(np.max(np.abs(residuals))), residuals.size)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"median": self.median, "max": self.max, "count": self.count}
+
+
+@dataclass(frozen=True)
+class ReferenceComparison:
+    """The active points against a reference backbone (C̃, σ) from the stepped PLL."""
+
+    points: list[tuple[float, float]]
+    residual: ResidualStats
+    """σ̂ minus the reference interpolated (linearly in C̃) at the point's C̃, in its range."""
+    reference_minus_theory: ResidualStats
+    """The reference points against (66): the first-order error of the theory itself."""
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "points": [{"C2": c, "sigma": s} for c, s in self.points],
+            "sigma_residual_median": self.residual.median,
+            "sigma_residual_max": self.residual.max,
+            "count": self.residual.count,
+            "reference_minus_theory": self.reference_minus_theory.to_json(),
+        }
+
+
+@dataclass
+class BackboneReport:
+    """Everything :func:`vines_decay_analyzer.extraction.extract_backbone` measured."""
+
+    method: str
+    options: dict[str, float]
+    release_time: float
+    C2_at_release: float
+    G: float | None
+    epsilon: float
+    R: float
+    lam: float
+    points: list[BackbonePoint]
+    points_dropped: int
+    """Peaks without an estimate (record ends) or with an implausible Ω̂ (no LO oscillation)."""
+    sigma_residual: ResidualStats
+    envelope: dict[str, ResidualStats]
+    """Relative residual (C̃ - model)/model of the active points per envelope model."""
+    active_end_time: float | None
+    """Time of the last active point [s]."""
+    active_end_time_theory: float | None
+    """Time at which (97) from C̃ at release reaches C̃_min [s]."""
+    nes_damping_scale: float | None
+    D_NES_measured: float | None
+    D_NES_theory: float
+    D_LO: float
+    reference: ReferenceComparison | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def active_points(self) -> list[BackbonePoint]:
+        """The backbone proper: the points where the NES is active (2 impacts per period)."""
+        return [p for p in self.points if p.regime == "active"]
+
+    def regime_counts(self) -> dict[str, int]:
+        counts = {"active": 0, "irregular": 0, "inactive": 0}
+        for p in self.points:
+            counts[p.regime] += 1
+        return counts
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "method": self.method,
+            "options": dict(self.options),
+            "points": [p.to_json() for p in self.points],
+            "release_time": self.release_time,
+            "C2_at_release": self.C2_at_release,
+            "G": self.G,
+            "epsilon": self.epsilon,
+            "R": self.R,
+            "lambda": self.lam,
+            "C2_min": float(theory.C2_min(self.R)),
+            "C2_max": float(theory.C2_max(self.R)),
+            "regime_counts": self.regime_counts(),
+            "points_dropped": self.points_dropped,
+            "sigma_residual_median": self.sigma_residual.median,
+            "sigma_residual_max": self.sigma_residual.max,
+            "sigma_residual_count": self.sigma_residual.count,
+            "envelope_residual": {k: s.to_json() for k, s in self.envelope.items()},
+            "active_end_time": self.active_end_time,
+            "active_end_time_theory": self.active_end_time_theory,
+            "nes_damping_scale": self.nes_damping_scale,
+            "D_NES_measured": self.D_NES_measured,
+            "D_NES_theory": self.D_NES_theory,
+            "D_LO": self.D_LO,
+            "reference": None if self.reference is None else self.reference.to_json(),
+            "notes": list(self.notes),
+        }
+
+
+# --- comparisons ---------------------------------------------------------------------------
+def envelope_residuals(
+    tau1: Array, C2: Array, C2_0: float, R: float, lam: float
+) -> dict[str, ResidualStats]:
+    """Measured C̃ at slow times τ1 = ε(τ - τ_release) against (101), (103) and (97)."""
+    models = {
+        "exponential_101": theory.decay_exponential(tau1, C2_0, R, lam),
+        "linear_103": theory.decay_linear(tau1, C2_0, R, lam),
+        "numerical_97": theory.decay_numerical(tau1, C2_0, R, lam),
+    }
+    out = {}
+    for name, model in models.items():
+        model = np.asarray(model, dtype=float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            out[name] = ResidualStats.of(np.where(model > 0.0, C2 / model - 1.0, np.nan))
+    return out
+
+
+def nes_damping_scale(
+    tau: Array, C2: Array, active: NDArray[np.bool_], epsilon: float, R: float, lam: float
+) -> float | None:
+    """Factor κ on the NES term of (96) that best fits the measured decay rate.
+
+    -D1 C̃ = λ C̃ + κ (4/π) R B(C̃)², B on the right SIM branch (47); D1 C̃ from the centred
+    difference of ln C̃ over the neighbouring peaks. Least squares over the active points
+    whose neighbours are active too; None with fewer than three. κ = 1 is the theory, and
+    κ D_NES (113) is the NES damping ratio the decay shows.
+    """
+    inner = active[1:-1] & active[:-2] & active[2:]
+    if np.count_nonzero(inner) < 3:
+        return None
+    rate = (np.log(C2[2:]) - np.log(C2[:-2])) / (tau[2:] - tau[:-2])
+    C2_mid = C2[1:-1][inner]
+    decay = -C2_mid * rate[inner] / epsilon
+    nes = 4.0 / math.pi * R * np.asarray(theory.sim_B(C2_mid, R, "right")) ** 2
+    keep = np.isfinite(nes)
+    if np.count_nonzero(keep) < 3:
+        return None
+    nes, excess = nes[keep], (decay - lam * C2_mid)[keep]
+    return float(np.dot(nes, excess) / np.dot(nes, nes))
+
+
+def compare_with_reference(
+    C2: Array, sigma: Array, reference_points: list[tuple[float, float]], R: float
+) -> ReferenceComparison:
+    """Residuals of the active points (C2, sigma) against the reference backbone."""
+    ref = np.array(sorted((float(c), float(s)) for c, s in reference_points), dtype=float)
+    ref_C2, ref_sigma = ref[:, 0], ref[:, 1]
+    inside = (C2 >= ref_C2[0]) & (C2 <= ref_C2[-1])
+    residual = np.where(inside, sigma - np.interp(C2, ref_C2, ref_sigma), np.nan)
+    theory_sigma = np.asarray(theory.backbone_sigma(ref_C2, R, "right"), dtype=float)
+    return ReferenceComparison(
+        points=[(float(c), float(s)) for c, s in ref],
+        residual=ResidualStats.of(residual),
+        reference_minus_theory=ResidualStats.of(ref_sigma - theory_sigma),
+    )
