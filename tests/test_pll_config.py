@@ -1,0 +1,63 @@
+"""The scene's pll: section: presets, validation, clear errors."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.params import TABLE1
+from vines_pll_node.config import PLLConfig, parse_pll_section
+
+
+def test_empty_section_is_the_default_preset():
+    config = parse_pll_section({}, TABLE1)
+    assert config == PLLConfig()
+    assert config.preset == "default"
+    assert config.lock_tolerance == pytest.approx(math.pi / 180.0)
+
+
+def test_table2_preset_has_the_papers_values():
+    config = parse_pll_section({"preset": "table2"}, TABLE1)
+    assert (config.Omega_L, config.Omega_VCO, config.K_p, config.K_I) == (2.0, 0.9901, 1e-6, 1e-6)
+
+
+def test_keys_override_the_preset():
+    config = parse_pll_section({"preset": "table2", "K_p": 0.5, "lock_periods": 5}, TABLE1)
+    assert config.K_p == 0.5 and config.K_I == 1e-6 and config.lock_periods == 5
+
+
+def test_every_field_is_a_valid_key():
+    names = {f.name for f in dataclasses.fields(PLLConfig)}
+    mapping = {name: getattr(PLLConfig(), name) for name in names}
+    assert parse_pll_section(mapping, TABLE1) == PLLConfig()
+
+
+@pytest.mark.parametrize(
+    ("mapping", "words"),
+    [
+        ({"Kp": 1.0}, ["Kp", "K_p"]),
+        ({"K_p": -1.0}, ["pll.K_p", ">= 0"]),
+        ({"Omega_L": 0.0}, ["pll.Omega_L", "> 0"]),
+        ({"lock_periods": 2.5}, ["pll.lock_periods", "integer"]),
+        ({"reference": "q2"}, ["pll.reference", "barycentric", "q1"]),
+        ({"phase_reference": "velocity"}, ["pll.phase_reference", "force"]),
+        ({"preset": "fast"}, ["pll.preset", "table2"]),
+        ({"control_rate": 20.0}, ["pll.control_rate", "Hz"]),
+        ({"K_I": float("nan")}, ["pll.K_I", "finite"]),
+        ({"initial_phase": "zero"}, ["pll.initial_phase", "number"]),
+        ({"existence_check": "yes"}, ["pll.existence_check", "true or false"]),
+    ],
+)
+def test_bad_settings_name_the_key_and_the_allowed_range(mapping, words):
+    with pytest.raises(VinesError) as info:
+        parse_pll_section(mapping, TABLE1)
+    for word in words:
+        assert word in str(info.value)
+
+
+def test_config_is_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        PLLConfig().K_p = 1.0  # type: ignore[misc]

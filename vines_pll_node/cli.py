@@ -1,0 +1,147 @@
+"""``vines backbone-steps``: settled PLL phase-resonance points for a list of forcing levels."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from vines_msgs_py.params import add_rig_arguments, rig_from_args
+
+COLUMNS = (
+    ("G", "{:6.3f}"),
+    ("regime", "{:>22s}"),
+    ("C2", "{:10.6f}"),
+    ("C2_theory", "{:10.6f}"),
+    ("sigma_c", "{:10.6f}"),
+    ("sigma_theory", "{:12.6f}"),
+    ("lock_time", "{:9.2f}"),
+    ("settle_time", "{:11.2f}"),
+    ("phase_error", "{:11.2e}"),
+)
+
+
+def add_parser(subparsers) -> None:
+    from vines_pll_node.backbone_steps import BACKBONE_SETTLE_TOLERANCE, DEFAULT_G
+
+    parser = subparsers.add_parser(
+        "backbone-steps",
+        help="step G with the PLL and list the settled phase-resonance points (C~, sigma)",
+        description=(
+            "Drive the simulated rig with the PLL from the Fig. 9 initial conditions, settle at "
+            "each forcing level G (stepped from high to low, no release) and print the settled "
+            "(C~ of the fundamental of v, sigma_c) against the theory backbone (64)/(66)."
+        ),
+    )
+    parser.add_argument(
+        "--G",
+        type=float,
+        nargs="+",
+        default=list(DEFAULT_G),
+        metavar="G",
+        help=f"forcing levels (default: {' '.join(map(str, DEFAULT_G))})",
+    )
+    parser.add_argument(
+        "--phase-reference",
+        choices=("displacement", "force", "both"),
+        default="both",
+        help="excitation phase that leads v by pi/2 (default: both)",
+    )
+    parser.add_argument(
+        "--settle-tolerance",
+        type=float,
+        default=BACKBONE_SETTLE_TOLERANCE,
+        metavar="TOL",
+        help=f"relative amplitude spread for settle (default {BACKBONE_SETTLE_TOLERANCE:g})",
+    )
+    parser.add_argument("--json", action="store_true", help="print the points as JSON")
+    parser.add_argument("--plot", metavar="DIR", help="write backbone_steps.png into DIR")
+    add_rig_arguments(parser)
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vines_pll_node.backbone_steps import stepped_backbone
+    from vines_pll_node.config import PLLConfig, PLLConfigError
+
+    if any(not math.isfinite(G) or G <= 0.0 for G in args.G):
+        raise PLLConfigError(f"--G values must be finite and > 0, got {args.G}")
+    rig = rig_from_args(args)
+    config = PLLConfig(settle_tolerance=args.settle_tolerance)
+    references = (
+        ("displacement", "force") if args.phase_reference == "both" else (args.phase_reference,)
+    )
+    results = {ref: stepped_backbone(rig, args.G, config, ref) for ref in references}
+    if args.json:
+        payload = {
+            ref: [_json_ready(p.as_dict()) for p in points] for ref, points in results.items()
+        }
+        print(json.dumps(payload, indent=2, allow_nan=False))
+    else:
+        for ref, points in results.items():
+            print(f"phase reference: {ref}")
+            print("  ".join(f"{name:>{_width(fmt)}s}" for name, fmt in COLUMNS))
+            for point in points:
+                values = point.as_dict()
+                cells = [fmt.format(values[name]) for name, fmt in COLUMNS]
+                print("  ".join(cells) + (f"  ({point.reason})" if point.reason else ""))
+    if args.plot:
+        path = plot_points(results, rig, args.plot)
+        print(f"wrote {path}")
+    return 0
+
+
+def _width(fmt: str) -> int:
+    digits = "".join(ch for ch in fmt.split(":")[1] if ch.isdigit() or ch == ".")
+    return int(digits.split(".")[0])
+
+
+def _json_ready(values: dict) -> dict:
+    """NaN (no settled value) becomes null."""
+    return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in values.items()}
+
+
+def plot_points(results: dict, rig, directory: str) -> str:
+    """Settled points over the theory backbone (66): C~ against sigma."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from vines_decay_analyzer import theory
+
+    out = Path(directory)
+    out.mkdir(parents=True, exist_ok=True)
+    C2 = np.linspace(float(theory.C2_min(rig.R)) * 1.0001, 1.4, 400)
+    fig, ax = plt.subplots(figsize=(6.0, 4.2))
+    ax.plot(theory.backbone_sigma(C2, rig.R, "right"), C2, "k-", lw=1, label="theory (66), right")
+    ax.axhline(float(theory.C2_max(rig.R)), color="0.6", ls=":", lw=1, label="C~_max (56)")
+    for (ref, points), marker in zip(results.items(), ("o", "s"), strict=False):
+        for symmetric in (True, False):
+            chosen = [
+                p
+                for p in points
+                if p.status == "settled" and (p.regime == "symmetric 2-IPP") == symmetric
+            ]
+            if chosen:
+                ax.plot(
+                    [p.sigma_c for p in chosen],
+                    [p.C2 for p in chosen],
+                    marker,
+                    mfc="C0" if symmetric else "none",
+                    mec="C0" if ref == "displacement" else "C3",
+                    ls="none",
+                    label=f"PLL, {ref} ref." + ("" if symmetric else " (not symmetric 2-IPP)"),
+                )
+    ax.set_xlabel("sigma")
+    ax.set_ylabel("C~ (fundamental of v, squared)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path = out / "backbone_steps.png"
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return str(path)

@@ -1,0 +1,198 @@
+"""PLL settings: the frozen :class:`PLLConfig`, named presets and the scene's ``pll:`` parser.
+
+Gains and frequencies are the paper's normalized quantities (per tau = omega0 t, Sec. 5.1);
+times are seconds, the control rate is in Hz. docs/pll.md derives the default gains.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.params import RigParameters
+
+
+class PLLConfigError(VinesError, ValueError):
+    """A ``pll:`` setting is unknown or outside its allowed range."""
+
+
+REFERENCES = ("barycentric", "q1")
+PHASE_REFERENCES = ("displacement", "force")
+DETECTORS = ("phasor", "product", "product_normalized")
+
+
+@dataclass(frozen=True)
+class PLLConfig:
+    """Every parameter of the phase-resonance PLL (Fig. 6)."""
+
+    preset: str = "default"
+    """Name of the preset the values started from (a label: preset() applies its values)."""
+    Omega_L: float = 2.0
+    """Low-pass cut-off (85) [1/tau]."""
+    K_p: float = 0.1
+    """Proportional gain of (87) [frequency per detector unit]."""
+    K_I: float = 0.004
+    """Integral gain of (87) [frequency per detector unit per tau]."""
+    Omega_VCO: float = 1.0
+    """VCO centre frequency (89), normalized by omega0."""
+    control_rate: float = 100.0
+    """Control steps per second [Hz]."""
+    reference: str = "barycentric"
+    """Measured signal: barycentric v = (q1 + eps q2)/b, or q1/b."""
+    phase_reference: str = "displacement"
+    """Excitation phase that must lead v by pi/2: base displacement e (82) or force k e + c e'."""
+    detector: str = "phasor"
+    """Loop error signal: one-period phasor (default), the product (83), or (83) normalized."""
+    initial_phase: float | str = "aligned"
+    """VCO phase at t0 [rad], or "aligned": phase error zero for the measured state at t0."""
+    lock_tolerance: float = math.radians(1.0)
+    """Lock band on the measured phase error [rad]."""
+    lock_periods: int = 20
+    """Consecutive VCO periods inside the band for lock."""
+    settle_tolerance: float = 1e-3
+    """Relative spread of the fundamental's amplitude allowed over settle_periods."""
+    settle_periods: int = 20
+    modulation_tolerance: float = 0.05
+    """Back-and-forth amplitude motion (relative) over modulation_periods: cannot lock."""
+    modulation_periods: int = 40
+    existence_check: bool = True
+    """cannot_lock at once when no phase resonance on the 2-IPP branch exists for G (pll.py)."""
+    lock_timeout: float = 30.0
+    """Seconds from start without lock: cannot lock."""
+    settle_timeout: float = 120.0
+    """Seconds from start without settle: cannot lock."""
+    release_on_settle: bool = True
+    """Switch the excitation off at the zero crossing after settle (False: keep driving)."""
+    decay_duration: float = 30.0
+    """Free decay after release [s] (the scene's duration is the hard bound)."""
+    inactive_amplitude: float = 0.1
+    """Decay ends when the amplitude sqrt(v^2 + v'^2) is below this (normalized by b) ..."""
+    inactive_periods: int = 10
+    """... and no impact happened for this many linear periods."""
+
+    def __post_init__(self) -> None:
+        for spec in _SPECS:
+            value = _validate(spec, getattr(self, spec.name))
+            object.__setattr__(self, spec.name, value)
+
+
+@dataclass(frozen=True)
+class _Spec:
+    name: str
+    kind: str  # positive, nonnegative, count, choice, phase, flag, preset
+    choices: tuple[str, ...] = ()
+
+
+_SPECS = (
+    _Spec("preset", "preset"),
+    _Spec("Omega_L", "positive"),
+    _Spec("K_p", "nonnegative"),
+    _Spec("K_I", "nonnegative"),
+    _Spec("Omega_VCO", "positive"),
+    _Spec("control_rate", "positive"),
+    _Spec("reference", "choice", REFERENCES),
+    _Spec("phase_reference", "choice", PHASE_REFERENCES),
+    _Spec("detector", "choice", DETECTORS),
+    _Spec("initial_phase", "phase"),
+    _Spec("lock_tolerance", "positive"),
+    _Spec("lock_periods", "count"),
+    _Spec("settle_tolerance", "positive"),
+    _Spec("settle_periods", "count"),
+    _Spec("modulation_tolerance", "positive"),
+    _Spec("modulation_periods", "count"),
+    _Spec("existence_check", "flag"),
+    _Spec("lock_timeout", "positive"),
+    _Spec("settle_timeout", "positive"),
+    _Spec("release_on_settle", "flag"),
+    _Spec("decay_duration", "nonnegative"),
+    _Spec("inactive_amplitude", "nonnegative"),
+    _Spec("inactive_periods", "count"),
+)
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool):
+        raise PLLConfigError(f"pll.{name} must be a number, got {value!r}")
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise PLLConfigError(f"pll.{name} must be a number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise PLLConfigError(f"pll.{name} must be finite, got {value!r}")
+    return number
+
+
+def _validate(spec: _Spec, value: Any) -> Any:
+    name = spec.name
+    if spec.kind == "preset":
+        if value not in PRESETS:
+            raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {value!r}")
+        return value
+    if spec.kind == "choice":
+        if value not in spec.choices:
+            allowed = ", ".join(spec.choices)
+            raise PLLConfigError(f"pll.{name} must be one of {allowed}, got {value!r}")
+        return value
+    if spec.kind == "flag":
+        if not isinstance(value, bool):
+            raise PLLConfigError(f"pll.{name} must be true or false, got {value!r}")
+        return value
+    if spec.kind == "phase":
+        return value if value == "aligned" else _number(name, value)
+    if spec.kind == "count":
+        if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
+            raise PLLConfigError(f"pll.{name} must be an integer >= 1, got {value!r}")
+        if value < 1:
+            raise PLLConfigError(f"pll.{name} must be an integer >= 1, got {value!r}")
+        return int(value)
+    number = _number(name, value)
+    if spec.kind == "positive" and number <= 0.0:
+        raise PLLConfigError(f"pll.{name} must be > 0, got {value!r}")
+    if spec.kind == "nonnegative" and number < 0.0:
+        raise PLLConfigError(f"pll.{name} must be >= 0, got {value!r}")
+    return number
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "table2": {"Omega_L": 2.0, "Omega_VCO": 0.9901, "K_p": 1e-6, "K_I": 1e-6},
+}
+"""Named gain sets: "default" (docs/pll.md) and the paper's Table 2."""
+
+
+def preset(name: str, **overrides: Any) -> PLLConfig:
+    """The named preset with optional field overrides."""
+    if name not in PRESETS:
+        raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {name!r}")
+    return PLLConfig(preset=name, **{**PRESETS[name], **overrides})
+
+
+def parse_pll_section(mapping: dict[str, Any] | None, rig: RigParameters) -> PLLConfig:
+    """Validate a scene's ``pll:`` mapping: the preset's values, overridden key by key.
+
+    Unknown keys are an error naming the key; the control rate must resolve the linear period
+    of ``rig`` (at least 8 steps per period).
+    """
+    mapping = dict(mapping or {})
+    allowed = {f.name for f in fields(PLLConfig)}
+    unknown = sorted(set(mapping) - allowed)
+    if unknown:
+        raise PLLConfigError(
+            f"unknown pll key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}"
+        )
+    config = preset(mapping.pop("preset", "default"), **mapping)
+    linear_frequency = rig.omega0 / (2.0 * math.pi)
+    if config.control_rate < 8.0 * linear_frequency:
+        raise PLLConfigError(
+            f"pll.control_rate must be >= {8.0 * linear_frequency:.4g} Hz (8 steps per linear "
+            f"period of this rig), got {config.control_rate}"
+        )
+    return config
+
+
+def replace(config: PLLConfig, **changes: Any) -> PLLConfig:
+    """A copy of ``config`` with some fields changed (validated)."""
+    return dataclasses.replace(config, **changes)

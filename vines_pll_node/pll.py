@@ -1,0 +1,348 @@
+"""The phase-resonance PLL of Sec. 5.1 (Fig. 6) as one discrete-time controller.
+
+:class:`PhaseLockedLoop` follows the closed-loop contract of docs/architecture.md: step n runs
+at t_n = t0 + n Tc (computed as exactly this expression), reads the plant state at t_n and
+returns the excitation segment(s) that hold from t_n on. Pure Python and deterministic: the
+same sequence of calls gives bit-identical results headless and over ROS.
+
+Phases: "locking" -> "locked" (|phase error| < tolerance for N periods) -> "settled" (locked and
+the fundamental's amplitude constant over N periods) -> "released" (excitation switched off at
+the next zero crossing of e; with ``release_on_settle`` false the loop keeps driving instead).
+"cannot_lock" when G is below the existence bound of the 2-IPP phase resonance, when the lock or
+settle timeout passes, or when the response amplitude keeps modulating; the excitation is then
+switched off the same way. docs/pll.md explains the design.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from scipy.optimize import minimize_scalar
+
+from vines_decay_analyzer import theory
+from vines_msgs_py.params import RigParameters
+from vines_pll_node.blocks import (
+    TWO_PI,
+    LockDetector,
+    LowPassFilter,
+    ModulationDetector,
+    PhasorDetector,
+    PIController,
+    SettleDetector,
+    VoltageControlledOscillator,
+    product_detector,
+    wrap_phase,
+)
+from vines_pll_node.config import PLLConfig, PLLConfigError
+from vines_rig_sim.events import PlantState
+from vines_rig_sim.excitation import ExcitationSegment
+
+OMEGA_RANGE = (0.5, 1.5)
+"""VCO frequencies (normalized) where a 1:1 resonance can be; outside: cannot lock."""
+
+DETECTOR_GAIN = 0.5
+"""Small-signal gain of the normalized detectors: e = -(1/2) sin(phase error), as (83)/(eps G C)."""
+
+
+@dataclass(frozen=True)
+class PLLEvent:
+    """lock, lock_lost, settle, release or cannot_lock at exact time ``t`` [s]."""
+
+    type: str
+    t: float
+    theta: float
+    Omega_c: float
+    sigma_c: float
+    C2: float
+    phase_error: float
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class SettledPoint:
+    """The settled state, averaged over the settle window (settle_periods VCO periods)."""
+
+    t: float
+    Omega_c: float
+    sigma_c: float
+    C2: float
+    phase_error: float
+
+
+@dataclass(frozen=True)
+class PLLStatus:
+    """Loop state after a step (the columns of pll.csv)."""
+
+    t: float
+    theta: float
+    Omega_c: float
+    sigma_c: float
+    phase_error: float
+    amplitude: float
+    lock_count: int
+    phase: str
+
+
+class PhaseLockedLoop:
+    """Phase detector -> low-pass (85) -> PI (87) -> VCO (89)-(90), plus lock/settle/release.
+
+    ``G`` is the normalized forcing level: the base displacement is E sin(Theta), E = eps G b.
+    """
+
+    def __init__(self, rig: RigParameters, config: PLLConfig, G: float, t0: float = 0.0) -> None:
+        self.rig = rig
+        self.config = config
+        self.t0 = float(t0)
+        self.Tc = 1.0 / config.control_rate
+        dtau = rig.omega0 * self.Tc
+        self._eps_lam = rig.epsilon * rig.lam
+        self.detector = PhasorDetector()
+        self.lpf = LowPassFilter(config.Omega_L, dtau)
+        self.pi = PIController(config.K_p, config.K_I, dtau)
+        self.vco = VoltageControlledOscillator(config.Omega_VCO, rig.omega0)
+        self.events: list[PLLEvent] = []
+        self.phase_error = 0.0
+        self.amplitude = 0.0
+        self.t = self.t0
+        self.release_time = math.inf
+        self.settled: SettledPoint | None = None
+        self._marks: deque[tuple[float, float, float, float]] = deque(
+            maxlen=config.settle_periods + 1
+        )  # (t, Theta, amplitude, phase error) at the ends of the VCO periods
+        self._n = -1
+        self.G_min, self.sigma_at_G_min = existence_bound(rig)
+        self.retarget(G, self.t0)
+
+    def retarget(self, G: float, t: float) -> None:
+        """Drive at the level ``G`` from time ``t`` on: lock, settle and timeouts start afresh.
+
+        Used at construction and by the stepped backbone (the loop keeps its phase and
+        frequency, so the next level starts from the previous settled state).
+        """
+        if isinstance(G, bool) or not isinstance(G, int | float) or not math.isfinite(G) or G <= 0:
+            raise PLLConfigError(f"excitation G must be a finite number > 0, got {G!r}")
+        config = self.config
+        self.G = float(G)
+        self.amplitude_E = self.rig.E_from_G(self.G)
+        self.lock = LockDetector(config.lock_tolerance, config.lock_periods)
+        self.settle = SettleDetector(config.settle_tolerance, config.settle_periods)
+        self.modulation = ModulationDetector(config.modulation_tolerance, config.modulation_periods)
+        self.phase = "locking"
+        self.settled = None
+        self.t_target = float(t)
+        self._check_existence = config.existence_check
+
+    # --- derived read-outs --------------------------------------------------------------------
+    @property
+    def theta(self) -> float:
+        return self.vco.theta
+
+    @property
+    def Omega_c(self) -> float:
+        """Controlled frequency (91), normalized."""
+        return self.vco.Omega
+
+    @property
+    def sigma_c(self) -> float:
+        """Detuning sigma_c = (Omega_c - 1)/eps (91)."""
+        return self.rig.sigma_from_Omega(self.vco.Omega)
+
+    @property
+    def C2(self) -> float:
+        """Squared amplitude of the fundamental of the reference signal (the paper's C~)."""
+        return self.amplitude * self.amplitude
+
+    @property
+    def lock_count(self) -> int:
+        return self.lock.count
+
+    @property
+    def active(self) -> bool:
+        """True while the loop controls the excitation (settled only without release)."""
+        if self.phase == "settled":
+            return not self.config.release_on_settle
+        return self.phase in ("locking", "locked")
+
+    def status(self) -> PLLStatus:
+        return PLLStatus(
+            self.t,
+            self.theta,
+            self.Omega_c,
+            self.sigma_c,
+            self.phase_error,
+            self.amplitude,
+            self.lock.count,
+            self.phase,
+        )
+
+    def control_time(self, n: int) -> float:
+        """t_n = t0 + n Tc, exactly this expression (closed-loop contract)."""
+        return self.t0 + n * self.Tc
+
+    # --- one control step ---------------------------------------------------------------------
+    def step(self, n: int, state: PlantState) -> list[ExcitationSegment]:
+        """Control step n with the plant state at t_n; the segments that hold from t_n on."""
+        if n != self._n + 1:
+            raise ValueError(f"PLL steps must be consecutive: expected n = {self._n + 1}, got {n}")
+        t_prev, t = self.t, self.control_time(n)
+        self._n, self.t = n, t
+        if not self.active:
+            if self.phase == "settled" and t >= self.release_time:
+                self.phase = "released"
+            return []
+        v, v_prime = self._reference(state)
+        if n == 0:
+            self.vco.theta = self._initial_phase(v, v_prime)
+            period_completed = False
+        else:
+            cycles_before = math.floor(self.vco.theta / TWO_PI)
+            self.vco.advance(t - t_prev)
+            period_completed = math.floor(self.vco.theta / TWO_PI) > cycles_before
+        error = self._measure(t, v, v_prime)
+        self._supervise(t, period_completed)
+        y = self.pi.update(self.lpf.output)
+        self.lpf.update(error)
+        lo, hi = OMEGA_RANGE
+        if self.active and not lo < self.vco.Omega_VCO + y < hi:
+            Omega = self.vco.Omega_VCO + y
+            self._cannot_lock(t, f"the VCO frequency {Omega:.4g} left ({lo}, {hi}) (gains?)")
+        elif self.active:
+            self.vco.set_control(y)
+        segment = ExcitationSegment(t, self.amplitude_E, self.vco.theta, self.vco.omega)
+        if self.active:
+            return [segment]
+        rest = segment.followed_by_rest(t)  # settled or cannot lock: off at the zero crossing
+        self.release_time = rest.t_start
+        if self.phase == "settled":
+            self._event("release", rest.t_start)
+            if rest.t_start <= t:
+                self.phase = "released"
+        return [segment, rest]
+
+    # --- internals ----------------------------------------------------------------------------
+    def _reference(self, state: PlantState) -> tuple[float, float]:
+        """Measured (v, v') normalized by b, primes d/dtau."""
+        rig = self.rig
+        if self.config.reference == "q1":
+            return state.q1 / rig.b, state.q1_dot / (rig.b * rig.omega0)
+        v, _, v_prime, _ = rig.to_normalized_state(state.q1, state.q1_dot, state.q2, state.q2_dot)
+        return v, v_prime
+
+    def _reference_lead(self, Omega: float) -> float:
+        """Phase lead of the phase reference over e: atan(eps lam Omega) for k e + c e'."""
+        return math.atan(self._eps_lam * Omega) if self.config.phase_reference == "force" else 0.0
+
+    def _initial_phase(self, v: float, v_prime: float) -> float:
+        if self.config.initial_phase != "aligned":
+            return float(self.config.initial_phase)
+        response_phase = math.atan2(v, v_prime / self.vco.Omega)
+        return response_phase + 0.5 * math.pi - self._reference_lead(self.vco.Omega)
+
+    def _measure(self, t: float, v: float, v_prime: float) -> float:
+        """Update phase error and amplitude; return the loop's detector output."""
+        Omega = self.vco.Omega
+        theta = self.vco.theta
+        phasor = self.detector.update(self.rig.omega0 * t, v, v_prime, theta, Omega)
+        lead = self._reference_lead(Omega)
+        self.amplitude = abs(phasor)
+        if phasor == 0j:
+            self.phase_error = 0.0
+        else:  # lag of v behind the reference minus pi/2 (82)
+            alpha = math.atan2(phasor.imag, phasor.real)
+            self.phase_error = wrap_phase(-alpha + lead - 0.5 * math.pi)
+        kind = self.config.detector
+        if kind == "phasor":
+            return -DETECTOR_GAIN * math.sin(self.phase_error)
+        # the phase reference divided by eps G: e~ (82) or the force e~ + eps lam e~'
+        reference = math.sin(theta)
+        if self.config.phase_reference == "force":
+            reference += self._eps_lam * Omega * math.cos(theta)
+        if kind == "product":
+            return product_detector(self.rig.epsilon * self.G * reference, v)
+        instantaneous = abs(self.detector.instantaneous)
+        scale = math.hypot(1.0, math.tan(lead)) * instantaneous
+        return product_detector(reference / scale, v) if scale > 0.0 else 0.0
+
+    def _supervise(self, t: float, period_completed: bool) -> None:
+        """Lock, settle and cannot-lock decisions at step time ``t``."""
+        config = self.config
+        if self._check_existence and self.G < self.G_min:
+            self._cannot_lock(
+                t,
+                f"G = {self.G:g} is below the existence bound G_min = {self.G_min:.4g} "
+                f"(at sigma = {self.sigma_at_G_min:.3g}) of the 2-impacts-per-period branch",
+            )
+            return
+        self._check_existence = False
+        was_locked = self.lock.locked
+        locked = self.lock.update(self.phase_error, period_completed)
+        if locked and not was_locked:
+            self.phase = "locked"
+            self._event("lock", t)
+        elif was_locked and not locked:
+            self.phase = "locking"
+            self.settle.reset()
+            self._event("lock_lost", t)
+        if period_completed:
+            self._marks.append((t, self.vco.theta, self.amplitude, self.phase_error))
+            if self.modulation.update(self.amplitude):
+                self._cannot_lock(t, "the response amplitude keeps modulating")
+                return
+            if locked and self.settle.update(self.amplitude) and self.phase != "settled":
+                self.phase = "settled"
+                self.settled = self._window_mean()
+                self._event("settle", t)
+                return
+        elapsed = t - self.t_target
+        if not locked and elapsed > config.lock_timeout:
+            self._cannot_lock(t, f"no lock within lock_timeout = {config.lock_timeout} s")
+        elif self.phase != "settled" and elapsed > config.settle_timeout:
+            self._cannot_lock(t, f"not settled within settle_timeout = {config.settle_timeout} s")
+
+    def _window_mean(self) -> SettledPoint:
+        """Mean frequency (Theta advance over time) and amplitude over the settle window."""
+        t_first, theta_first, _, _ = self._marks[0]
+        t_last, theta_last, _, _ = self._marks[-1]
+        Omega = (theta_last - theta_first) / (self.rig.omega0 * (t_last - t_first))
+        marks = list(self._marks)[1:]
+        amplitude = sum(m[2] for m in marks) / len(marks)
+        phase_error = sum(m[3] for m in marks) / len(marks)
+        sigma = self.rig.sigma_from_Omega(Omega)
+        return SettledPoint(t_last, Omega, sigma, amplitude * amplitude, phase_error)
+
+    def _cannot_lock(self, t: float, reason: str) -> None:
+        self.phase = "cannot_lock"
+        self._event("cannot_lock", t, reason)
+
+    def _event(self, kind: str, t: float, reason: str = "") -> None:
+        """Record an event; settle and release carry the settle-window means."""
+        point = self.settled
+        if point is not None and kind in ("settle", "release"):
+            values = (point.Omega_c, point.sigma_c, point.C2, point.phase_error)
+        else:
+            values = (self.Omega_c, self.sigma_c, self.C2, self.phase_error)
+        self.events.append(PLLEvent(kind, t, self.vco.theta, *values, reason))
+
+
+def existence_bound(rig: RigParameters) -> tuple[float, float]:
+    """Smallest G with a phase resonance (63)-(64) on the right branch of the SIM, and its sigma.
+
+    Along the right branch (B >= B_min) the resonant forcing is
+    G(B) = (lam C~(B) + (4/pi) R B^2)/sqrt(C~(B)) (62)-(64); its minimum equals the existence
+    bound G_min(sigma) of (55) at that sigma. Below it the PLL cannot reach a 2-IPP resonance.
+    """
+    R, lam = rig.R, rig.lam
+    b_min = float(theory.B_min(R))
+
+    def forcing(B: float) -> float:
+        C2 = float(theory.sim_C2(B, R))
+        return (lam * C2 + 4.0 / math.pi * R * B * B) / math.sqrt(C2)
+
+    grid = [b_min * (1.0 + 0.01 * k) for k in range(301)]
+    k = min(range(len(grid)), key=lambda i: forcing(grid[i]))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    best = minimize_scalar(forcing, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+    C2 = float(theory.sim_C2(best.x, R))
+    return float(best.fun), float(theory.backbone_sigma(C2, R, "right"))
