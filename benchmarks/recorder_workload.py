@@ -1,0 +1,151 @@
+"""A recorded run without the plant and PLL nodes: the headless closed loop, as messages.
+
+:func:`run_messages` turns a :func:`vines_pll_node.loop.run_closed_loop` result into the
+messages the plant and PLL nodes publish for it (docs/interfaces.md: description, state
+samples, plant and PLL events, each node's ``end`` with its counts), encoded with
+``vines_msgs_py.topics``. :class:`RunPublisher` publishes them over ROS in time order, paced
+like a lock-step run (it waits until the subscribers have drained each batch), so that the
+real recorder in :class:`~vines_decay_analyzer.node.AnalyzerNode` records them.
+
+Used by the recorder tests and benchmarks and by ``benchmarks/make_sample_bag.py``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+
+from vines_msgs_py import topics
+from vines_msgs_py.params import TABLE1, RigParameters
+from vines_msgs_py.ros_env import CountingPublisher
+from vines_pll_node.config import PLLConfig
+from vines_pll_node.loop import ClosedLoopResult, run_closed_loop
+from vines_rig_sim.events import PlantState
+
+DEFAULT_G = 1.1
+"""The paper's experiment: Table 1 rig, PLL at G = 1.1 from the Fig. 9 initial conditions."""
+FIG9_INITIAL = {"v": 1.3501, "w": -0.6667, "v_prime": 0.0602, "w_prime": 0.0602}
+"""Normalized initial state of Fig. 9, on the SIM (from rest no impact ever happens, ERRATA)."""
+
+
+def default_run(
+    decay_duration: float = 3.0, sample_rate: float = 1000.0, rig: RigParameters = TABLE1
+) -> tuple[ClosedLoopResult, dict[str, Any]]:
+    """The default experiment headless (lock, settle, release, ``decay_duration`` s decay)."""
+    config = PLLConfig(decay_duration=decay_duration)
+    initial = PlantState(*rig.from_normalized_state(**FIG9_INITIAL))
+    result = run_closed_loop(rig, initial, config, DEFAULT_G, 200.0, sample_rate)
+    description = {
+        "rig": rig.as_dict(),
+        "scene": {
+            "initial": {"normalized": FIG9_INITIAL},
+            "excitation": {"mode": "pll", "G": DEFAULT_G},
+            "pll": {"decay_duration": decay_duration},
+            "output": {"sample_rate": sample_rate},
+            "duration": 200.0,
+        },
+        "mode": "lockstep",
+        "real_time_factor": 1.0,
+        "control_period": 1.0 / config.control_rate,
+        "t0": 0.0,
+        "nodes": ["plant", "pll", "analyzer"],
+    }
+    return result, description
+
+
+def _record(kind: str, event: Any) -> Any:
+    return topics.encode_record(kind, topics.flatten_fields(asdict(event)))
+
+
+def run_messages(
+    result: ClosedLoopResult, description: dict[str, Any]
+) -> list[tuple[topics.Topic, Any]]:
+    """(topic, message) in publication order; each node's ``end`` comes last."""
+    rig = RigParameters.from_mapping(description["rig"])
+    timed: list[tuple[float, int, topics.Topic, Any]] = []
+    segments = [e.segment for e in result.plant_events if e.type == "excitation"]
+    starts = np.array([seg.t_start for seg in segments])
+    samples = result.samples
+    for i, t in enumerate(samples.t):
+        k = int(np.searchsorted(starts, t, side="right")) - 1
+        e_rate = segments[k].rate(t) if k >= 0 else 0.0
+        sample = topics.JointSample(
+            float(t),
+            samples.q1[i],
+            samples.q1_dot[i],
+            samples.q2[i],
+            samples.q2_dot[i],
+            rig.k * samples.e[i] + rig.c * e_rate,
+        )
+        timed.append((float(t), 1, topics.STATE, topics.encode_state(sample)))
+    for event in result.plant_events:
+        timed.append((event.t, 0, topics.PLANT_EVENTS, _record(event.type, event)))
+    for event in result.pll_events:
+        timed.append((event.t, 0, topics.PLL_EVENTS, _record(event.type, event)))
+    timed.sort(key=lambda item: (item[0], item[1]))
+    messages = [(topics.DESCRIPTION, topics.encode_description(description))]
+    messages += [(topic, msg) for _, _, topic, msg in timed]
+    for events_topic, node_topics in (
+        (topics.PLANT_EVENTS, (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS)),
+        (topics.PLL_EVENTS, (topics.PLL_EVENTS,)),
+    ):
+        counts = {t.name: sum(1 for m in messages if m[0] == t) for t in node_topics}
+        counts[events_topic.name] += 1  # the end event itself
+        end = topics.encode_record(topics.END_EVENT, topics.end_fields(counts))
+        messages.append((events_topic, end))
+    return messages
+
+
+class RunPublisher:
+    """Publishes :func:`run_messages` from ``node``, ``batch`` messages at a time."""
+
+    def __init__(self, node: Any) -> None:
+        names = (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS, topics.PLL_EVENTS)
+        self.publishers = {t.name: CountingPublisher(node, t) for t in names}
+
+    def matched(self) -> bool:
+        return all(p.publisher.get_subscription_count() > 0 for p in self.publishers.values())
+
+    def publish(
+        self,
+        messages: list[tuple[topics.Topic, Any]],
+        spin_once: Callable[[], None],
+        received: Callable[[], int],
+        batch: int = 200,
+        timeout: float = 60.0,
+    ) -> float:
+        """Publish all, waiting after each batch until ``received()`` caught up; wall seconds."""
+        start = time.perf_counter()
+        deadline = time.monotonic() + timeout
+        for first in range(0, len(messages), batch):
+            for topic, msg in messages[first : first + batch]:
+                self.publishers[topic.name].publish(msg)
+            sent = min(first + batch, len(messages))
+            while received() < sent:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"subscribers received {received()} of {sent} messages")
+                spin_once()
+        return time.perf_counter() - start
+
+
+def write_bag(
+    messages: list[tuple[topics.Topic, Any]], path: Any, chunk_bytes: int = 64 * 1024
+) -> None:
+    """Write ``messages`` straight into a bag (no DDS): for tests of the replay side."""
+    from rclpy.serialization import serialize_message
+
+    from vines_decay_analyzer.bagio import BagWriter
+    from vines_decay_analyzer.recorder import to_bag_qos
+
+    with BagWriter(path, chunk_bytes=chunk_bytes) as writer:
+        connections = {}
+        for log_time, (topic, msg) in enumerate(messages, start=1):
+            if topic.name not in connections:
+                connections[topic.name] = writer.add_topic(
+                    topic.name, topic.type_name, qos=[to_bag_qos(topic.qos())]
+                )
+            writer.write(connections[topic.name], log_time, serialize_message(msg))

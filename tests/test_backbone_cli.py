@@ -1,0 +1,126 @@
+"""``vines backbone BAG`` and ``vines bag salvage`` on good and bad input (cli_backbone.py)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from benchmarks.recorder_workload import run_messages, write_bag
+from vines_cli.main import main
+from vines_decay_analyzer.bagio import read_raw_messages
+from vines_msgs_py import topics
+from vines_msgs_py.params import TABLE1
+from vines_pll_node.config import PLLConfig
+from vines_pll_node.loop import run_closed_loop
+from vines_rig_sim.events import PlantState
+
+SAMPLE_BAG = Path(__file__).resolve().parents[1] / "bags" / "default_experiment"
+
+
+def run_cli(capsys, *args: str) -> tuple[int, str, str]:
+    code = main(list(args))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+FORCED_MESSAGES = run_messages(
+    run_closed_loop(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 0.5, 200.0),
+    {"rig": TABLE1.as_dict(), "scene": {}},
+)
+"""A run still forced when it ends (no release)."""
+
+
+def forced_run_bag(path: Path) -> Path:
+    """A vines bag of :data:`FORCED_MESSAGES`, in small chunks."""
+    write_bag(FORCED_MESSAGES, path, chunk_bytes=2048)
+    return path
+
+
+def foreign_bag(path: Path) -> Path:
+    from std_msgs.msg import String
+
+    foreign = topics.Topic("/chatter", "std_msgs/msg/String", depth=10)
+    write_bag([(foreign, String(data="hello"))], path)
+    return path
+
+
+@pytest.mark.parametrize(
+    ("make_input", "message"),
+    [
+        (lambda tmp: tmp / "missing", "no such bag"),
+        (lambda tmp: (tmp / "notes.txt", (tmp / "notes.txt").write_text("x"))[0], "not an MCAP"),
+        (lambda tmp: foreign_bag(tmp / "foreign"), "none of the vines topics"),
+        (lambda tmp: forced_run_bag(tmp / "forced"), "no release"),
+    ],
+    ids=["missing", "not-a-bag", "foreign-topics", "no-release"],
+)
+def test_bad_input_is_one_clear_error(capsys, tmp_path, make_input, message):
+    code, out, err = run_cli(capsys, "backbone", str(make_input(tmp_path)))
+    assert code == 2
+    assert message in err
+    assert "Traceback" not in err
+    assert out == ""
+
+
+def test_broken_bag_points_to_salvage_and_salvage_repairs_it(capsys, tmp_path):
+    bag = forced_run_bag(tmp_path / "bag")
+    mcap = bag / "bag.mcap"
+    (bag / "metadata.yaml").unlink()
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: len(data) * 2 // 3])  # no footer, a torn chunk at the end
+    code, _, err = run_cli(capsys, "backbone", str(bag))
+    assert code == 2
+    assert f"vines bag salvage {bag} OUTDIR" in err
+
+    code, out, _ = run_cli(capsys, "bag", "salvage", str(bag), str(tmp_path / "fixed"))
+    assert code == 0
+    recovered = int(out.split()[1])
+    written = sum(1 for _ in read_raw_messages(tmp_path / "fixed"))
+    assert recovered == written
+    assert recovered >= len(FORCED_MESSAGES) // 2  # all but the torn tail of 1/3
+    code, _, err = run_cli(capsys, "backbone", str(tmp_path / "fixed"))
+    assert "no release" in err  # readable again: now the analysis itself answers
+
+
+def test_salvage_of_a_missing_bag_is_an_error(capsys, tmp_path):
+    code, _, err = run_cli(capsys, "bag", "salvage", str(tmp_path / "nope"), str(tmp_path / "o"))
+    assert code == 2
+    assert "no such bag" in err
+
+
+def test_json_output_has_the_documented_fields(capsys):
+    code, out, _ = run_cli(capsys, "backbone", str(SAMPLE_BAG), "--json", "--method", "hilbert")
+    assert code == 0
+    result = json.loads(out)
+    for key in (
+        "points",
+        "release_time",
+        "C2_at_release",
+        "sigma_residual_median",
+        "sigma_residual_max",
+        "D_NES_measured",
+        "D_NES_theory",
+    ):
+        assert key in result
+    assert result["method"] == "hilbert"
+    regimes = {p["regime"] for p in result["points"]}
+    assert regimes <= {"active", "irregular", "inactive"}
+    assert {"t", "C2", "Omega", "sigma", "regime", "sigma_theory"} <= set(result["points"][0])
+
+
+def test_no_traceback_in_a_real_process(tmp_path):
+    """The installed entry point, as a user runs it, on a bag without a release."""
+    bag = forced_run_bag(tmp_path / "forced")
+    proc = subprocess.run(
+        [sys.executable, "-m", "vines_cli", "backbone", str(bag)],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert proc.returncode == 2
+    assert "no release" in proc.stderr
+    assert "Traceback" not in proc.stderr

@@ -1,0 +1,80 @@
+"""A real lock-step run (plant and PLL nodes, ``vines run --record``) recorded completely and
+in order, read back with rosbags AnyReader and with mcap + mcap-ros2-support."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections import Counter
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+
+from vines_decay_analyzer.bagio import open_bag
+from vines_msgs_py import topics
+from vines_msgs_py.ros_env import pick_domain_id
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """``vines run --record`` of the paper's experiment, cut at 2 s (still locking)."""
+    bag = tmp_path_factory.mktemp("lockstep") / "bag"
+    argv = ["run", "--record", str(bag), "--json", "--set", "duration=2.0"]
+    proc = subprocess.run(
+        [sys.executable, "-m", "vines_cli", *argv, "--domain-id", str(pick_domain_id())],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    return bag, json.loads(proc.stdout)["analyzer"]
+
+
+def test_every_published_message_is_recorded(recorded):
+    """Received equals what each node says it published (its ``end`` event), per topic."""
+    bag, analyzer = recorded
+    assert analyzer["gaps"] == {}
+    published = {t: c["published"] for t, c in analyzer["messages"].items() if c["published"]}
+    for name in (topics.STATE, topics.MEASUREMENT, topics.COMMAND, topics.CLOCK, topics.PLL_LOOP):
+        assert published.get(name.name, 0) > 100, name.name
+    reader = open_bag(bag)
+    try:
+        in_bag = Counter(c.topic for c, _, _ in reader.messages())
+    finally:
+        reader.close()
+    assert dict(in_bag) == published
+
+
+def test_messages_are_in_order_and_commands_answer_measurements(recorded):
+    bag, _ = recorded
+    reader = open_bag(bag)
+    try:
+        decoded: dict[str, list] = {}
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            decoded.setdefault(connection.topic, []).append(msg)
+    finally:
+        reader.close()
+    state_t = np.array([topics.decode_state(m).t for m in decoded[topics.STATE.name]])
+    measured_t = [topics.decode_state(m).t for m in decoded[topics.MEASUREMENT.name]]
+    answered_t = [topics.decode_command(m).t_control for m in decoded[topics.COMMAND.name]]
+    assert np.all(np.diff(state_t) > 0.0)
+    assert np.all(np.diff(measured_t) > 0.0)
+    # lock-step: exactly one command per measurement, in order, naming its t_n (ns stamps)
+    assert len(answered_t) == len(measured_t)
+    np.testing.assert_allclose(answered_t, measured_t, rtol=0.0, atol=1e-9)
+
+
+def test_mcap_reads_the_same_bag(recorded):
+    bag, analyzer = recorded
+    with next(bag.glob("*.mcap")).open("rb") as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        counts = Counter(channel.topic for _, channel, _, _ in reader.iter_decoded_messages())
+    assert counts == Counter(
+        {t: c["received"] for t, c in analyzer["messages"].items() if c["received"]}
+    )

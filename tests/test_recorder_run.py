@@ -1,0 +1,124 @@
+"""The analyzer node records a lock-step-paced run completely, and its live analysis equals
+the replay of its bag (recorder.py, node.py, bagio.py, cli_backbone.py)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+
+from benchmarks.recorder_workload import RunPublisher, default_run, run_messages
+from vines_decay_analyzer.bagio import open_bag
+from vines_decay_analyzer.node import AnalyzerNode
+from vines_msgs_py import topics
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture(scope="module")
+def messages():
+    result, description = default_run(decay_duration=2.0, sample_rate=500.0)
+    return run_messages(result, description)
+
+
+def record(ros, messages, bag_dir) -> AnalyzerNode:
+    import rclpy
+
+    parameters = [Parameter("record_dir", value=str(bag_dir))]
+    analyzer = ros.add(AnalyzerNode(parameters, context=ros.context))
+    publisher = RunPublisher(ros.add(rclpy.create_node("fake_plant_and_pll", context=ros.context)))
+    assert ros.spin_until(publisher.matched, 10.0)
+
+    def received() -> int:
+        return sum(c.received for c in analyzer.recorder.counts.values())
+
+    publisher.publish(messages, lambda: ros.executor.spin_once(timeout_sec=0.01), received)
+    assert ros.spin_until(lambda: analyzer.finished, 30.0)
+    return analyzer
+
+
+@pytest.mark.parametrize("ros", ["events"], indirect=True)
+def test_every_published_message_is_in_the_bag_in_order(ros, messages, tmp_path):
+    analyzer = record(ros, messages, tmp_path / "bag")
+    expected: dict[str, list] = {}
+    for topic, msg in messages:
+        expected.setdefault(topic.name, []).append(msg)
+
+    summary = analyzer.summary()
+    assert summary["gaps"] == {}
+    for name, sent in expected.items():
+        assert summary["messages"][name] == {"received": len(sent), "published": len(sent)}
+
+    # Compare decoded messages: rclpy leaves CDR padding bytes uninitialized.
+    reader = open_bag(tmp_path / "bag")
+    try:
+        classes = {t.name: t.msg_class() for t in topics.ALL_TOPICS}
+        recorded: dict[str, list] = {}
+        for connection, _, data in reader.messages():
+            msg = deserialize_message(bytes(data), classes[connection.topic])
+            recorded.setdefault(connection.topic, []).append(msg)
+        offered = {c.topic: c.ext.offered_qos_profiles[0] for c in reader.connections}
+    finally:
+        reader.close()
+    assert recorded.keys() == expected.keys()
+    for name, sent in expected.items():
+        assert recorded[name] == sent, name
+    assert offered[topics.DESCRIPTION.name].durability.name == "TRANSIENT_LOCAL"
+
+    with (tmp_path / "bag" / "bag.mcap").open("rb") as stream:
+        decoded = [
+            (channel.topic, msg)
+            for _, channel, _, msg in make_reader(
+                stream, decoder_factories=[DecoderFactory()]
+            ).iter_decoded_messages(log_time_order=False)
+        ]
+    state = [topics.decode_state(m) for name, m in decoded if name == topics.STATE.name]
+    sent_state = [topics.decode_state(m) for t, m in messages if t == topics.STATE]
+    assert state == sent_state
+
+
+@pytest.mark.parametrize("ros", ["events"], indirect=True)
+def test_live_analysis_equals_replay_of_the_bag(ros, messages, tmp_path):
+    from vines_cli.main import main
+
+    analyzer = record(ros, messages, tmp_path / "bag")
+    live = analyzer.result
+    assert "points" in live, live
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["backbone", str(tmp_path / "bag"), "--json"]) == 0
+    replay = json.loads(out.getvalue())
+    assert replay["points"] == live["points"]
+    assert replay["release_time"] == live["release_time"]
+    assert any(p["regime"] == "active" for p in live["points"])
+
+
+def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
+    """The publisher says (end event counts) it sent 5 where 3 arrived: a gap of 2."""
+    import rclpy
+
+    from vines_decay_analyzer.recorder import Recorder
+
+    node = ros.add(rclpy.create_node("recorder_only", context=ros.context))
+    recorder = Recorder(node, tmp_path / "bag", [topics.STATE])
+    publisher = node.create_publisher(
+        topics.STATE.msg_class(), topics.STATE.name, topics.STATE.qos()
+    )
+    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+    for k in range(3):
+        publisher.publish(
+            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
+        )
+    count = recorder.counts[topics.STATE.name]
+    assert ros.spin_until(lambda: count.received == 3, 10.0)
+    recorder.expect_published({topics.STATE.name: 5})
+    report = recorder.close()
+    assert report.gaps == {topics.STATE.name: 2}
+    assert "3 received / 5 published  (2 MISSING)" in report.summary()
+    assert recorder.close().gaps == report.gaps  # idempotent

@@ -1,0 +1,118 @@
+"""``vines backbone BAG`` and ``vines bag salvage BROKEN OUTDIR``: replay and repair bags.
+
+``backbone`` decodes a recorded run (bag directory or bare ``.mcap``) with
+:func:`~vines_decay_analyzer.bagio.read_run`, the same assembly the live analyzer uses, runs
+:func:`~vines_decay_analyzer.extraction.extract_backbone` and prints the backbone points,
+regimes, residuals against (66) and the decay-rate / damping figures (or one JSON object).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+
+def add_parser(subparsers) -> None:
+    """Register ``backbone`` and ``bag`` (``salvage``) on the ``vines`` subparsers."""
+    from vines_decay_analyzer.estimators import FREQUENCY_METHODS
+
+    p = subparsers.add_parser(
+        "backbone",
+        help="backbone points, regimes and damping from a recorded free decay (bag)",
+        description="Free-decay backbone extraction of Sec. 5.2 from a vines bag, compared "
+        "with the corrected backbone (66), the envelopes (97), (101), (103) and D_NES (113).",
+    )
+    p.add_argument("bag", metavar="BAG", help="bag directory (with metadata.yaml) or .mcap file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="DIR", help="write the Figs. 9, 10, 12, 15-16 views as PNG")
+    p.add_argument(
+        "--method",
+        default="default",
+        choices=list(FREQUENCY_METHODS),
+        help="instantaneous-frequency estimator (default: %(default)s)",
+    )
+    p.set_defaults(func=run_backbone)
+
+    bag = subparsers.add_parser("bag", help="bag utilities (salvage a killed recording)")
+    bag_commands = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
+    s = bag_commands.add_parser(
+        "salvage",
+        help="recover every complete record of a bag whose recorder was killed",
+        description="Reads the broken MCAP file(s) in stream order and writes every complete "
+        "record into a new, valid bag; the chunk being written at the kill is lost.",
+    )
+    s.add_argument("broken", metavar="BROKEN", help="broken bag directory or .mcap file")
+    s.add_argument("outdir", metavar="OUTDIR", help="new bag directory to create")
+    s.set_defaults(func=run_salvage)
+
+
+def run_backbone(args: argparse.Namespace) -> int:
+    from vines_decay_analyzer.bagio import read_run
+    from vines_decay_analyzer.extraction import extract_backbone
+
+    data = read_run(args.bag).decay_data()
+    report = extract_backbone(data, args.method)
+    written = []
+    if args.plot:
+        from vines_decay_analyzer.backbone_plots import write_plots
+
+        written = write_plots(report, data, args.plot)
+    result = report.to_json()
+    if args.json:
+        json.dump({**result, "bag": str(args.bag)}, sys.stdout, indent=2, allow_nan=False)
+        print()
+    else:
+        print(format_report(result))
+    for path in written:
+        print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
+def _number(value: float | None, spec: str = ".5g") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def format_report(result: dict[str, Any]) -> str:
+    """The text view of ``BackboneReport.to_json()``."""
+    lines = [
+        f"method {result['method']}; release at t = {result['release_time']:.6f} s, "
+        f"C2 at release {result['C2_at_release']:.5g} (G = {_number(result['G'])}); "
+        f"C2_min {result['C2_min']:.5g}, C2_max {result['C2_max']:.5g}",
+        "",
+        f"{'t [s]':>10} {'C2':>9} {'Omega':>9} {'sigma':>9} {'sigma(66)':>10}  regime",
+    ]
+    for p in result["points"]:
+        lines.append(
+            f"{p['t']:10.4f} {p['C2']:9.4f} {p['Omega']:9.6f} {p['sigma']:9.4f} "
+            f"{_number(p['sigma_theory'], '10.4f'):>10}  {p['regime']}"
+        )
+    counts = ", ".join(f"{k} {v}" for k, v in result["regime_counts"].items())
+    lines += [
+        "",
+        f"regimes: {counts}",
+        f"sigma - sigma(66) over the active points: median "
+        f"{_number(result['sigma_residual_median'], '+.4g')}, max |.| "
+        f"{_number(result['sigma_residual_max'], '.4g')} ({result['sigma_residual_count']} points)",
+    ]
+    for model, stats in result["envelope_residual"].items():
+        lines.append(
+            f"envelope vs {model}: relative residual median {_number(stats['median'], '+.3g')},"
+            f" max |.| {_number(stats['max'], '.3g')}"
+        )
+    lines += [
+        f"active phase ends at t = {_number(result['active_end_time'], '.4f')} s "
+        f"(theory (97): {_number(result['active_end_time_theory'], '.4f')} s)",
+        f"D_NES measured {_number(result['D_NES_measured'])}, theory (113) "
+        f"{_number(result['D_NES_theory'])}; D_LO {_number(result['D_LO'])}",
+    ]
+    lines += [f"note: {note}" for note in result["notes"]]
+    return "\n".join(lines)
+
+
+def run_salvage(args: argparse.Namespace) -> int:
+    from vines_decay_analyzer.salvage import salvage_bag
+
+    print(salvage_bag(args.broken, args.outdir).summary())
+    return 0

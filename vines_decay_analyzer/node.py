@@ -1,0 +1,168 @@
+"""``vines-analyzer``: the recorder plus the live backbone analysis, as a ROS 2 node.
+
+Records every vines topic into an MCAP bag (:mod:`vines_decay_analyzer.recorder`). When
+every publishing node listed in the rig description has sent its ``end`` event and the
+messages they counted have arrived (or :data:`END_GRACE` s after the first ``end``), it
+closes the bag, runs :func:`~vines_decay_analyzer.extraction.extract_backbone` on the
+recorded run, the same code path as ``vines backbone BAG``
+(:class:`~vines_decay_analyzer.bagio.RunAssembler`), and publishes the report as JSON on
+:data:`BACKBONE`. Contract: docs/interfaces.md,
+"Analyzer node contract".
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import Any
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.serialization import deserialize_message
+
+from vines_decay_analyzer.bagio import ANALYSED_TOPICS, RunAssembler
+from vines_decay_analyzer.recorder import Recorder, RecordingReport
+from vines_msgs_py import topics
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.ros_env import declare_common_parameters, run_node_process
+
+NODE_NAME = "vines_analyzer"
+BACKBONE = topics.Topic(
+    "/vines/analyzer/backbone", "std_msgs/msg/String", depth=1, transient_local=True
+)
+"""The live analysis result: ``BackboneReport.to_json()`` (or ``{"error": ...}``) as JSON."""
+END_TOPIC_OF_NODE = {"plant": topics.PLANT_EVENTS.name, "pll": topics.PLL_EVENTS.name}
+"""Where each publishing node sends its ``end`` event."""
+END_GRACE = 5.0
+"""Wall seconds after the first ``end`` to wait for the other nodes' ``end`` and for the
+messages still in flight; then the bag is closed anyway (and the report shows the gaps)."""
+CHECK_PERIOD = 0.05
+MESSAGE_CLASSES = {t.name: t.msg_class() for t in topics.ALL_TOPICS}
+
+
+class AnalyzerNode(Node):
+    """Recorder + live analysis; see the module docstring.
+
+    Parameters (besides the common ones): ``record_dir`` (bag directory to create, required),
+    ``method`` (frequency estimator of ``extract_backbone``, default ``"default"``).
+    """
+
+    NODE_NAME = NODE_NAME
+
+    def __init__(self, parameter_overrides=None, *, context=None) -> None:
+        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
+        declare_common_parameters(self)
+        self.declare_parameter("record_dir", "")
+        self.declare_parameter("method", "default")
+        record_dir = self.get_parameter("record_dir").value
+        if not record_dir:
+            raise VinesError("parameter record_dir (the bag directory to create) is required")
+        self.method = self.get_parameter("method").value
+        self.finished = False
+        self.exit_code = 0
+        self.recording: RecordingReport | None = None
+        self.result: dict[str, Any] | None = None
+        self._raw: list[tuple[str, bytes]] = []
+        self._ended: set[str] = set()
+        self._description: dict[str, Any] | None = None
+        self._end_deadline: float | None = None
+        self._result_pub = self.create_publisher(
+            BACKBONE.msg_class(), BACKBONE.name, BACKBONE.qos()
+        )
+        tapped = (*ANALYSED_TOPICS, topics.PLL_EVENTS.name)
+        self.recorder = Recorder(self, record_dir, tap=self._on_message, tapped=tapped)
+        wall = Clock(clock_type=ClockType.STEADY_TIME)
+        self._check_timer = self.create_timer(CHECK_PERIOD, self._check_end, clock=wall)
+
+    # --- messages ---------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes) -> None:
+        if topic == topics.PLL_EVENTS.name:
+            self._on_event(topic, data)
+            return
+        self._raw.append((topic, data))
+        if topic == topics.PLANT_EVENTS.name:
+            self._on_event(topic, data)
+        elif topic == topics.DESCRIPTION.name:
+            self._description = topics.decode_description(self._decode(topic, data))
+
+    @staticmethod
+    def _decode(topic: str, data: bytes) -> Any:
+        return deserialize_message(data, MESSAGE_CLASSES[topic])
+
+    def _on_event(self, topic: str, data: bytes) -> None:
+        record = topics.decode_record(self._decode(topic, data))
+        if record.kind != topics.END_EVENT:
+            return
+        self.recorder.expect_published(topics.published_counts(record))
+        self._ended.add(topic)
+        if self._end_deadline is None:
+            self._end_deadline = time.monotonic() + END_GRACE
+
+    def _end_topics(self) -> set[str]:
+        nodes = (self._description or {}).get("nodes", ["plant"])
+        return {END_TOPIC_OF_NODE[n] for n in nodes if n in END_TOPIC_OF_NODE}
+
+    def _check_end(self) -> None:
+        if self.finished or self._end_deadline is None:
+            return
+        complete = self._ended >= self._end_topics() and not any(
+            c.missing for c in self.recorder.counts.values()
+        )
+        if complete or time.monotonic() > self._end_deadline:
+            self._finish()
+
+    # --- end of run -------------------------------------------------------------------
+    def _finish(self) -> None:
+        self.destroy_timer(self._check_timer)
+        self.close()
+        self.result = self._analyse()
+        self._result_pub.publish(BACKBONE.msg_class()(data=_json(self.result)))
+        self.finished = True
+
+    def _analyse(self) -> dict[str, Any]:
+        from vines_decay_analyzer.extraction import extract_backbone
+
+        run = RunAssembler()
+        try:
+            for topic, data in self._raw:
+                run.add(topic, self._decode(topic, data))
+            return extract_backbone(run.decay_data(), self.method).to_json()
+        except VinesError as exc:
+            self.get_logger().error(f"backbone analysis failed: {exc}")
+            return {"error": str(exc)}
+
+    def close(self) -> None:
+        """Close the bag (idempotent); logs the received/published counts and any gap."""
+        if self.recording is not None:
+            return
+        self.recording = self.recorder.close()
+        log = self.get_logger()
+        (log.warning if self.recording.gaps else log.info)(self.recording.summary())
+
+    def summary(self) -> dict[str, Any]:
+        """The bag, the message counts, the gaps and the live backbone analysis."""
+        recording = self.recording or RecordingReport(self.recorder.path, self.recorder.counts)
+        return {
+            "bag": str(recording.path),
+            "messages": {
+                topic: {"received": c.received, "published": c.published}
+                for topic, c in sorted(recording.counts.items())
+            },
+            "gaps": recording.gaps,
+            "backbone": self.result,
+        }
+
+
+def _json(value: Any) -> str:
+    import json
+
+    return json.dumps(value, allow_nan=False)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``vines-analyzer --ros-args --params-file FILE -p record_dir:=DIR``."""
+    return run_node_process(AnalyzerNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
