@@ -1,5 +1,5 @@
 # Two commands do all the set-up: `make run` (the paper's experiment) and `make test`.
-PYTHON ?= python3.11
+PYTHON ?= $(shell command -v python3.11 2>/dev/null || ls /root/.pyenv/versions/3.11*/bin/python3.11 2>/dev/null | head -n 1 || echo python3.11)
 VENV   := .venv
 STAMP  := $(VENV)/.installed
 

@@ -1,0 +1,1 @@
+"""Benchmark scripts: run as modules, e.g. ``.venv/bin/python -m benchmarks.plant_speed``."""

@@ -1,0 +1,130 @@
+"""`vines simulate`: output files, round-trip precision, errors and --list."""
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+
+from vines_cli.main import main
+from vines_msgs_py.params import TABLE1
+from vines_rig_sim.events import Samples
+from vines_rig_sim.plant import ImpactPlant
+from vines_rig_sim.scene import load_scene
+from vines_rig_sim.simulate import sample_times, terminal_progress, write_samples_csv
+
+
+def read_csv(path):
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_simulate_writes_files_that_round_trip_the_plant_exactly(tmp_path, capsys):
+    out = tmp_path / "run"
+    overrides = ["duration=0.7", "output.sample_rate=500"]
+    argv = ["simulate", "fixed_G1.1", "--out", str(out)]
+    assert main(argv + [arg for o in overrides for arg in ("--set", o)]) == 0
+    assert "impacts" in capsys.readouterr().out
+    # independent expectation: the same plant run directly, in one call
+    scene = load_scene("fixed_G1.1", overrides)
+    plant = ImpactPlant(scene.rig, scene.initial_state)
+    for segment in scene.excitation_segments():
+        plant.add_segment(segment)
+    times = sample_times(0.0, 0.7, 500.0)
+    direct = plant.advance_to(0.7, times)
+    events = plant.pop_events()
+    rows = read_csv(out / "samples.csv")
+    assert len(rows) == len(times) == 351
+    written = {c: np.array([float(r[c]) for r in rows]) for c in rows[0]}
+    np.testing.assert_array_equal(written["t"], times)
+    for column, scale in (("q1", 1e-17), ("q1_dot", 1e-15), ("q2", 1e-17), ("e", 1e-19)):
+        np.testing.assert_allclose(written[column], getattr(direct, column), rtol=0, atol=scale)
+    v, w, vp, wp = scene.rig.to_normalized_state(
+        written["q1"], written["q1_dot"], written["q2"], written["q2_dot"]
+    )
+    for column, expected in zip(("v", "w", "v_prime", "w_prime"), (v, w, vp, wp), strict=True):
+        np.testing.assert_array_equal(written[column], expected)
+    impacts = read_csv(out / "impacts.csv")
+    expected_impacts = [e for e in events if e.type == "impact"]
+    assert len(impacts) == len(expected_impacts) > 0
+    for row, event in zip(impacts, expected_impacts, strict=True):
+        assert float(row["t"]) == event.t and int(row["wall"]) == event.wall
+        assert float(row["q2_dot"]) == event.state.q2_dot
+    kinds = [r["type"] for r in read_csv(out / "events.csv")]
+    assert kinds == [e.type for e in events]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["counts"]["impact"] == len(impacts)
+    assert summary["counts"]["samples"] == len(rows)
+    assert summary["final_state"]["q1"] == plant.state.q1
+    assert summary["wall_time_s"] > 0
+
+
+def test_csv_writers_round_trip_float64_exactly(tmp_path):
+    rng = np.random.default_rng(1)
+    values = [rng.standard_normal(50) * 10.0 ** rng.integers(-300, 300, 50) for _ in range(6)]
+    samples = Samples(*values)
+    write_samples_csv(tmp_path / "s.csv", TABLE1, samples)
+    rows = read_csv(tmp_path / "s.csv")
+    for column, expected in zip(("t", "q1", "q1_dot", "q2", "q2_dot", "e"), values, strict=True):
+        np.testing.assert_array_equal([float(r[column]) for r in rows], expected)
+
+
+def test_unknown_key_is_exit_2_naming_the_key(tmp_path, capsys):
+    code = main(["simulate", "free_decay_fig9", "--out", str(tmp_path), "--set", "rig.mass=2"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "mass" in err and "Traceback" not in err
+
+
+def test_missing_scene_is_a_clear_error(tmp_path, capsys):
+    assert main(["simulate", "nope", "--out", str(tmp_path)]) == 2
+    assert "free_decay_fig9" in capsys.readouterr().err
+
+
+def test_list_shows_shipped_scenes_with_descriptions(capsys):
+    assert main(["simulate", "--list"]) == 0
+    out = capsys.readouterr().out
+    line = next(line for line in out.splitlines() if line.startswith("free_decay_fig9"))
+    assert load_scene("free_decay_fig9").description in line
+
+
+def test_no_samples_requested_writes_an_empty_table(tmp_path):
+    argv = ["simulate", "free_decay_fig9", "--out", str(tmp_path), "--set", "output.sample_rate=0"]
+    assert main(argv) == 0
+    assert read_csv(tmp_path / "samples.csv") == []
+    assert json.loads((tmp_path / "summary.json").read_text())["counts"]["impact"] > 0
+
+
+@pytest.mark.parametrize(
+    "name", ["stress_zeno_r0.3", "stress_elastic_undamped", "stress_plastic_r0", "stress_grazing"]
+)
+def test_stress_scenes_run(tmp_path, name):
+    assert main(["simulate", name, "--out", str(tmp_path), "--set", "duration=2"]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["counts"]["impact"] > 10
+    if name == "stress_elastic_undamped":
+        energy = summary["energy"]
+        assert energy["final"] == pytest.approx(energy["initial"], rel=1e-12)
+    elif name == "stress_grazing":  # first contact at ~1e-6 of the typical impact speed
+        first = read_csv(tmp_path / "impacts.csv")[0]
+        assert 0 < abs(float(first["rel_vel_before"])) < 1e-5
+    else:
+        assert summary["counts"]["stick"] > 0 and summary["counts"]["separation"] > 0
+
+
+def test_progress_is_shown_only_on_a_tty():
+    class Stream(io.StringIO):
+        def __init__(self, tty):
+            super().__init__()
+            self.tty = tty
+
+        def isatty(self):
+            return self.tty
+
+    assert terminal_progress(Stream(False)) is None
+    stream = Stream(True)
+    show = terminal_progress(stream)
+    show(2.5, 5.0)
+    show(5.0, 5.0)
+    assert " 50.0%" in stream.getvalue() and stream.getvalue().endswith("100.0% of 5 s\n")

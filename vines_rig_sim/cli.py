@@ -1,0 +1,60 @@
+"""``vines simulate``: run a scene headless (no ROS) and write its CSV files and summary."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+DEFAULT_SCENE = "paper_experiment"
+
+
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "simulate",
+        help="run a scene headless (no ROS): impacts.csv, events.csv, samples.csv, summary.json",
+        description=(
+            "Run a scene file, or a shipped scene named instead of a path, with the exact "
+            "event-driven plant (and the PLL for excitation mode pll)."
+        ),
+    )
+    parser.add_argument(
+        "scene",
+        nargs="?",
+        default=DEFAULT_SCENE,
+        help=f"scene file or shipped scene name (default: {DEFAULT_SCENE})",
+    )
+    parser.add_argument("--out", metavar="DIR", help="output directory (default: out/<scene>)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scene key, e.g. --set rig.r=0.5 --set output.sample_rate=0",
+    )
+    parser.add_argument("--list", action="store_true", help="list the shipped scenes and exit")
+    parser.set_defaults(func=simulate_command)
+
+
+def simulate_command(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from vines_rig_sim.scene import load_scene, shipped_scenes
+    from vines_rig_sim.simulate import run_scene, terminal_progress
+
+    if args.list:
+        scenes = shipped_scenes()
+        width = max((len(name) for name in scenes), default=0)
+        for name, description in scenes.items():
+            print(f"{name:<{width}}  {description}")
+        return 0
+    scene = load_scene(args.scene, args.set)
+    out_dir = Path(args.out) if args.out else Path("out") / scene.name
+    summary = run_scene(scene, out_dir, terminal_progress(sys.stderr))
+    counts = summary.get("counts", {})
+    rtf = summary.get("real_time_factor")
+    print(
+        f"{scene.name}: {summary.get('duration', scene.duration):g} s simulated in "
+        f"{summary['wall_time_s']:.3f} s" + (f" ({rtf:.0f}x real time)" if rtf else "") + "; "
+        f"{counts.get('impact', 0)} impacts, {counts.get('samples', 0)} samples -> {out_dir}"
+    )
+    return 0

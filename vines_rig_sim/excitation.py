@@ -1,0 +1,76 @@
+"""Base excitation e(t) as a sequence of harmonic segments (the right-hand side of Eq. 1).
+
+From ``t_start`` on, until the next segment, e(t) = E sin(Theta + omega (t - t_start)). This is
+what a VCO held over one control interval produces, and it covers free decay (E = 0) and
+fixed-frequency forcing e(t) = E sin(omega t) of Eq. (7).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from vines_msgs_py.errors import VinesError
+
+
+class ExcitationError(VinesError, ValueError):
+    """An excitation segment has a non-finite or out-of-range field."""
+
+
+@dataclass(frozen=True)
+class ExcitationSegment:
+    """e(t) = amplitude sin(phase + omega (t - t_start)) for t >= t_start, until the next segment.
+
+    amplitude E [m], phase Theta at t_start [rad], omega [rad/s] (>= 0).
+    """
+
+    t_start: float
+    amplitude: float
+    phase: float
+    omega: float
+
+    def __post_init__(self) -> None:
+        for name in ("t_start", "amplitude", "phase", "omega"):
+            value = getattr(self, name)
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                message = f"excitation {name} must be a number, got {value!r}"
+                raise ExcitationError(message) from None
+            if not math.isfinite(value):
+                raise ExcitationError(f"excitation {name} must be finite, got {value}")
+            object.__setattr__(self, name, value)
+        if self.omega < 0.0:
+            raise ExcitationError(f"excitation omega must be >= 0 rad/s, got {self.omega}")
+
+    def phase_at(self, t: float) -> float:
+        """Theta + omega (t - t_start) [rad]."""
+        return self.phase + self.omega * (t - self.t_start)
+
+    def value(self, t: float) -> float:
+        """Base displacement e(t) [m]."""
+        return self.amplitude * math.sin(self.phase_at(t))
+
+    def rate(self, t: float) -> float:
+        """Base velocity de/dt [m/s]."""
+        return self.amplitude * self.omega * math.cos(self.phase_at(t))
+
+    def next_zero_crossing(self, after: float) -> float:
+        """First t >= ``after`` with e(t) = 0 (phase a multiple of pi); inf if it never comes.
+
+        A zero-amplitude segment starting there switches the drive off with e continuous.
+        """
+        if self.amplitude == 0.0:
+            return after
+        if self.omega == 0.0:
+            return after if math.sin(self.phase) == 0.0 else math.inf
+        n = math.ceil(self.phase_at(after) / math.pi)
+        t = self.t_start + (n * math.pi - self.phase) / self.omega
+        return max(t, after)
+
+    def followed_by_rest(self, after: float) -> ExcitationSegment:
+        """The zero-amplitude segment that starts at the next zero crossing of e after ``after``."""
+        t = self.next_zero_crossing(after)
+        if not math.isfinite(t):
+            raise ExcitationError("a constant non-zero base displacement has no zero crossing")
+        return ExcitationSegment(t_start=t, amplitude=0.0, phase=0.0, omega=0.0)

@@ -1,0 +1,173 @@
+"""The three kinds of motion between events, each an exact closed form in local time s.
+
+- :class:`FreeFlight`: |q1 - q2| < b, LO flow of mass M (Eq. 1), particle linear.
+- :class:`Sticking`: the particle rides on a wall, one mass M + m under the same forcing
+  (the base drives the primary only); ends when the wall's push reaches zero.
+- :class:`Cascade`: a Zeno cascade being summed (see :mod:`vines_rig_sim.contact`): the sticking
+  flow, ending at the accumulation point where sticking proper starts.
+
+Each phase has an absolute origin ``t0`` (float64) and evaluates its flow in s = t - t0.
+"""
+
+from __future__ import annotations
+
+import cmath
+
+import numpy as np
+
+from vines_msgs_py.params import RigParameters
+from vines_rig_sim.contact import Budget, GapSearch, StickSearch
+from vines_rig_sim.events import PlantState, Samples
+from vines_rig_sim.excitation import ExcitationSegment
+from vines_rig_sim.flow import LinearFlow
+
+PhaseEvent = tuple[str, float, int]
+"""(kind, s, wall) with kind "impact", "separation" or "stick"."""
+
+SampleModel = tuple
+"""(t0, Z, lam, P, mu, e_hat, follow, q2_0, v2) of a phase: with s = t - t0,
+q1 = Re[Z e^(lam s) + P e^(mu s)], e = Re[e_hat e^(mu s)], q2 = follow q1 + q2_0 + v2 s."""
+
+
+SCALAR_SAMPLES = 32
+"""Up to this many samples per call are evaluated with cmath (numpy's per-call cost dominates)."""
+
+
+def evaluate_samples(times: np.ndarray, pieces: list[tuple[int, int, SampleModel]]) -> Samples:
+    """States at ``times`` where piece (start, stop, model) covers times[start:stop].
+
+    One vectorized evaluation for all phases of an ``advance_to`` call (or a scalar loop for a
+    few samples, e.g. one per control step); both use the same closed form.
+    """
+    if not pieces:
+        return Samples.empty(len(times))
+    first, last = pieces[0][0], pieces[-1][1]
+    if last - first <= SCALAR_SAMPLES:
+        return _evaluate_few(times, pieces)
+    samples = Samples.empty(len(times))
+    counts = [stop - start for start, stop, _ in pieces]
+    columns = list(zip(*(model for _, _, model in pieces), strict=True))
+    t0, Z, lam, P, mu, e_hat, follow, q2_0, v2 = (np.repeat(c, counts) for c in columns)
+    t = times[first:last]
+    s = t - t0
+    exp_lam, exp_mu = np.exp(lam * s), np.exp(mu * s)
+    q1 = (Z * exp_lam + P * exp_mu).real
+    q1_dot = (Z * lam * exp_lam + P * mu * exp_mu).real
+    samples.t[first:last] = t
+    samples.q1[first:last] = q1
+    samples.q1_dot[first:last] = q1_dot
+    samples.q2[first:last] = follow * q1 + q2_0 + v2 * s
+    samples.q2_dot[first:last] = follow * q1_dot + v2
+    samples.e[first:last] = (e_hat * exp_mu).real
+    return samples
+
+
+def _evaluate_few(times: np.ndarray, pieces: list[tuple[int, int, SampleModel]]) -> Samples:
+    rows = []
+    for start, stop, (t0, Z, lam, P, mu, e_hat, follow, q2_0, v2) in pieces:
+        for t in times[start:stop].tolist():
+            s = t - t0
+            exp_lam, exp_mu = cmath.exp(lam * s), cmath.exp(mu * s)
+            q1 = (Z * exp_lam + P * exp_mu).real
+            q1_dot = (Z * lam * exp_lam + P * mu * exp_mu).real
+            e = (e_hat * exp_mu).real
+            rows.append((t, q1, q1_dot, follow * q1 + q2_0 + v2 * s, follow * q1_dot + v2, e))
+    return Samples(*np.array(rows).T.copy())
+
+
+def _flow(mass: float, rig: RigParameters, t0: float, x0: float, v0: float, seg: ExcitationSegment):
+    return LinearFlow(mass, rig.c, rig.k, x0, v0, seg.amplitude, seg.phase_at(t0), seg.omega)
+
+
+class FreeFlight:
+    """Free flight from ``state`` at ``t0`` (the particle moves linearly)."""
+
+    kind = "free"
+
+    def __init__(
+        self,
+        rig: RigParameters,
+        t0: float,
+        state: PlantState,
+        segment: ExcitationSegment,
+    ) -> None:
+        self.t0, self.segment = t0, segment
+        self.q1, self.v1, self.q2, self.v2 = state.q1, state.q1_dot, state.q2, state.q2_dot
+        self.flow = _flow(rig.M, rig, t0, self.q1, self.v1, segment)
+        self.search = GapSearch(
+            self.flow,
+            rig.b,
+            self.q1 - self.q2,
+            self.v1 - self.v2,
+            self.q2,
+            self.v2,
+            t0,
+        )
+
+    def state_at(self, s: float) -> PlantState:
+        curvature, velocity_increment, *_ = self.flow.local(s)
+        return PlantState(
+            self.q1 + self.v1 * s + curvature,
+            self.v1 + velocity_increment,
+            self.q2 + self.v2 * s,
+            self.v2,
+        )
+
+    def sample_model(self) -> SampleModel:
+        flow = self.flow
+        return (self.t0, flow.Z, flow.lam, flow.P, flow.mu, flow.e_hat, 0.0, self.q2, self.v2)
+
+    def next_event(self, s_limit: float, budget: Budget) -> PhaseEvent | None:
+        root = self.search.next_root(s_limit, budget)
+        if root is None or root[0] > s_limit:
+            return None
+        return "impact", root[0], root[1]
+
+
+class Sticking:
+    """The particle rides on ``wall`` from ``t0``; q2 = q1 - wall b, q2' = q1'."""
+
+    kind = "stick"
+
+    def __init__(
+        self,
+        rig: RigParameters,
+        t0: float,
+        state: PlantState,
+        segment: ExcitationSegment,
+        wall: int,
+    ) -> None:
+        self.t0, self.segment, self.wall = t0, segment, wall
+        self.offset = wall * rig.b
+        self.q1, self.v1 = state.q1, state.q1_dot
+        self.flow = _flow(rig.M + rig.m, rig, t0, self.q1, self.v1, segment)
+        self.search = StickSearch(self.flow, wall, t0)
+
+    def state_at(self, s: float) -> PlantState:
+        curvature, velocity_increment, *_ = self.flow.local(s)
+        q1 = self.q1 + self.v1 * s + curvature
+        v1 = self.v1 + velocity_increment
+        return PlantState(q1, v1, q1 - self.offset, v1)
+
+    def sample_model(self) -> SampleModel:
+        flow = self.flow
+        return (self.t0, flow.Z, flow.lam, flow.P, flow.mu, flow.e_hat, 1.0, -self.offset, 0.0)
+
+    def next_event(self, s_limit: float, budget: Budget) -> PhaseEvent | None:
+        s = self.search.next_separation(s_limit, budget)
+        if s is None or s > s_limit:
+            return None
+        return "separation", s, self.wall
+
+
+class Cascade(Sticking):
+    """A summed Zeno cascade on ``wall``: sticking flow until the accumulation point."""
+
+    kind = "cascade"
+
+    def __init__(self, rig, t0, state, segment, wall: int, duration: float) -> None:
+        super().__init__(rig, t0, state, segment, wall)
+        self.duration = duration
+
+    def next_event(self, s_limit: float, budget: Budget) -> PhaseEvent | None:
+        return ("stick", self.duration, self.wall) if self.duration <= s_limit else None

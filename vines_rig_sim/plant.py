@@ -1,0 +1,297 @@
+"""The LO-VI NES plant (Eqs. 1-2) as an exact event-driven integrator.
+
+Between events the motion is the closed-form flow of :mod:`vines_rig_sim.flow`; events are
+located by the certified searches of :mod:`vines_rig_sim.contact`; at |q1 - q2| = b Newton's
+law (2) acts on the relative velocity with momentum conserved. The work done is proportional
+to the number of events, excitation segments and requested samples, never to simulated time.
+
+Accuracy notes: every time is an absolute float64; phases evaluate their flow in local time
+since their own start. At an impact the state is evaluated at the float64 impact time and the
+particle is then projected onto the wall (q2 = q1 - wall b); the flight that leaves the wall
+starts from a gap of exactly 0. The projection moves the particle by at most the rounding of
+that time times the relative speed (~1e-16 m here), so |q1 - q2| never exceeds b beyond
+rounding. A summed Zeno cascade (:mod:`vines_rig_sim.contact`) lists its last resolved impact
+and then a ``stick`` event at the accumulation point, not the infinitely many impacts between.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+
+from vines_msgs_py.params import RigParameters
+from vines_rig_sim.contact import NOISE, Budget, departure
+from vines_rig_sim.events import (
+    ExcitationEvent,
+    ImpactEvent,
+    PlantError,
+    PlantEvent,
+    PlantState,
+    Samples,
+    SeparationEvent,
+    StickEvent,
+)
+from vines_rig_sim.excitation import ExcitationSegment
+from vines_rig_sim.flow import check_drive, check_underdamped
+from vines_rig_sim.phases import (
+    SCALAR_SAMPLES,
+    Cascade,
+    FreeFlight,
+    Sticking,
+    evaluate_samples,
+)
+
+__all__ = [
+    "ExcitationSegment",
+    "ImpactEvent",
+    "ImpactPlant",
+    "PlantError",
+    "PlantEvent",
+    "PlantState",
+    "Samples",
+    "SeparationEvent",
+    "StickEvent",
+]
+
+DEFAULT_MAX_EVENTS = 200_000
+DEFAULT_MAX_SEARCH_STEPS = 4_000_000
+CONTACT_TOLERANCE = 4.0 * NOISE
+"""A state with b - |q1 - q2| <= this * b counts as touching the wall."""
+
+
+def _finite(name: str, value: float) -> float:
+    value = float(value)
+    if not math.isfinite(value):
+        raise PlantError(f"{name} must be finite, got {value}")
+    return value
+
+
+class ImpactPlant:
+    """The rig: state, excitation queue, event log; :meth:`advance_to` integrates exactly."""
+
+    def __init__(
+        self,
+        rig: RigParameters,
+        state: PlantState | None = None,
+        t0: float = 0.0,
+        *,
+        max_events_per_call: int = DEFAULT_MAX_EVENTS,
+        max_search_steps_per_call: int = DEFAULT_MAX_SEARCH_STEPS,
+    ) -> None:
+        check_underdamped(rig.M, rig.c, rig.k)
+        self.rig = rig
+        self.max_events_per_call = max_events_per_call
+        self.max_search_steps_per_call = max_search_steps_per_call
+        state = state if state is not None else PlantState(0.0, 0.0, 0.0, 0.0)
+        for name in ("q1", "q1_dot", "q2", "q2_dot"):
+            _finite(f"initial {name}", getattr(state, name))
+        if abs(state.relative_displacement) > rig.b * (1.0 + CONTACT_TOLERANCE):
+            raise PlantError(
+                f"initial |q1 - q2| = {abs(state.relative_displacement)} m exceeds b = {rig.b} m: "
+                "the particle must start inside the cavity"
+            )
+        self._t = _finite("t0", t0)
+        self._segment = ExcitationSegment(self._t, 0.0, 0.0, 0.0)
+        self._queue: list[ExcitationSegment] = []
+        self._events: list[PlantEvent] = []
+        self._phase = self._begin_motion(self._t, state, self._budget())
+
+    @classmethod
+    def from_normalized(
+        cls, rig: RigParameters, v: float, w: float, v_prime: float, w_prime: float, **kwargs
+    ) -> ImpactPlant:
+        """Start from the paper's normalized state (v, w, v', w') of Eqs. (4)-(6)."""
+        state = PlantState(*rig.from_normalized_state(v, w, v_prime, w_prime))
+        return cls(rig, state, **kwargs)
+
+    # --- reading ---
+    @property
+    def t(self) -> float:
+        """Current absolute time [s]."""
+        return self._t
+
+    @property
+    def state(self) -> PlantState:
+        """State at :attr:`t` (after any event at exactly :attr:`t`)."""
+        return self._phase.state_at(self._t - self._phase.t0)
+
+    @property
+    def segment(self) -> ExcitationSegment:
+        """The excitation segment in force at :attr:`t`."""
+        return self._segment
+
+    @property
+    def phase(self) -> str:
+        """ "free", "stick" or "cascade" (a Zeno cascade being summed)."""
+        return self._phase.kind
+
+    def excitation(self) -> float:
+        """Base displacement e(t) [m] at :attr:`t`."""
+        return self._segment.value(self._t)
+
+    def energy(self) -> float:
+        """Mechanical energy M q1'^2/2 + m q2'^2/2 + k (q1 - e)^2/2 [J] at :attr:`t`."""
+        s, rig = self.state, self.rig
+        stretch = s.q1 - self.excitation()
+        return 0.5 * (rig.M * s.q1_dot**2 + rig.m * s.q2_dot**2 + rig.k * stretch**2)
+
+    def pop_events(self) -> list[PlantEvent]:
+        """Events since the last call, in time order."""
+        events, self._events = self._events, []
+        return events
+
+    # --- driving ---
+    def add_segment(self, segment: ExcitationSegment) -> None:
+        """Queue ``segment`` (t_start >= t); it replaces queued segments starting at or after it."""
+        if segment.t_start < self._t:
+            raise PlantError(
+                f"excitation segment starts at {segment.t_start!r} s, before the plant time "
+                f"{self._t!r} s"
+            )
+        if segment.amplitude != 0.0:
+            for mass in (self.rig.M, self.rig.M + self.rig.m):  # free flight and sticking
+                check_drive(mass, self.rig.c, self.rig.k, segment.omega)
+        self._queue = [q for q in self._queue if q.t_start < segment.t_start]
+        self._queue.append(segment)
+        if segment.t_start == self._t:
+            self._switch_segment(self._budget())
+
+    def advance_to(self, t_end: float, sample_times=None) -> Samples:
+        """Integrate to ``t_end``; return the states at ``sample_times`` (sorted, in [t, t_end])."""
+        t_end = _finite("t_end", t_end)
+        if t_end < self._t:
+            raise PlantError(f"advance_to({t_end!r}) is before the plant time {self._t!r} s")
+        times = self._check_sample_times(sample_times, t_end)
+        pieces = []
+        budget = self._budget()
+        next_sample = 0
+        while True:
+            phase = self._phase
+            t_switch = self._queue[0].t_start if self._queue else math.inf
+            horizon = min(t_end, t_switch)
+            event = phase.next_event(horizon - phase.t0, budget)
+            t_stop = phase.t0 + event[1] if event else horizon
+            final = event is None and horizon == t_end and t_switch > t_end
+            side = "right" if final else "left"
+            stop_index = int(times.searchsorted(t_stop, side=side))
+            if stop_index > next_sample:
+                pieces.append((next_sample, stop_index, phase.sample_model()))
+                next_sample = stop_index
+            if event is not None:
+                self._handle(event, budget)
+            elif t_switch <= t_end:
+                self._switch_segment(budget)
+            else:
+                self._t = t_end
+                return evaluate_samples(times, pieces)
+
+    # --- internals ---
+    def _budget(self) -> Budget:
+        return Budget(self.max_events_per_call, self.max_search_steps_per_call)
+
+    def _check_sample_times(self, sample_times, t_end: float) -> np.ndarray:
+        if sample_times is None:
+            return np.empty(0)
+        times = np.asarray(sample_times, dtype=np.float64).ravel()
+        if times.size == 0:
+            return times
+        if times.size <= SCALAR_SAMPLES:  # plain Python is faster for a few values
+            values = times.tolist()
+            finite = all(map(math.isfinite, values))
+            ordered = all(a <= b for a, b in itertools.pairwise(values))
+        else:
+            finite = bool(np.all(np.isfinite(times)))
+            ordered = not np.any(np.diff(times) < 0.0)
+        if not finite:
+            raise PlantError("sample_times must be finite")
+        if not ordered:
+            raise PlantError("sample_times must be non-decreasing")
+        if times[0] < self._t or times[-1] > t_end:
+            raise PlantError(
+                f"sample_times must lie in [t, t_end] = [{self._t!r}, {t_end!r}] s, "
+                f"got [{times[0]!r}, {times[-1]!r}]"
+            )
+        return times
+
+    def _handle(self, event: tuple[str, float, int], budget: Budget) -> None:
+        kind, s, wall = event
+        phase = self._phase
+        t = phase.t0 + s
+        state = phase.state_at(t - phase.t0)
+        self._t = t
+        if kind == "impact":
+            self._phase = self._leave_wall(t, self._on_wall(state, wall), wall, budget)
+        elif kind == "separation":
+            self._record(SeparationEvent(t, wall), budget)
+            self._phase = self._leave_wall(t, state, wall, budget, separating=True)
+        else:  # end of a summed Zeno cascade
+            self._record(StickEvent(t, wall), budget)
+            self._phase = Sticking(self.rig, t, state, self._segment, wall)
+
+    def _switch_segment(self, budget: Budget) -> None:
+        segment = self._queue.pop(0)
+        phase = self._phase
+        t = segment.t_start
+        state = phase.state_at(t - phase.t0)
+        self._t, self._segment = t, segment
+        self._record(ExcitationEvent(t, segment), budget)
+        if isinstance(phase, Cascade):
+            remaining = max(phase.duration - (t - phase.t0), 0.0)
+            self._phase = Cascade(self.rig, t, state, segment, phase.wall, remaining)
+        elif isinstance(phase, Sticking):
+            self._phase = Sticking(self.rig, t, state, segment, phase.wall)
+        else:
+            self._phase = self._begin_motion(t, state, budget)
+
+    def _record(self, event: PlantEvent, budget: Budget) -> None:
+        self._events.append(event)
+        budget.event(event.t)
+
+    def _on_wall(self, state: PlantState, wall: int) -> PlantState:
+        """Project the particle onto ``wall`` (q1 - q2 = wall b), see the module docstring."""
+        return PlantState(state.q1, state.q1_dot, state.q1 - wall * self.rig.b, state.q2_dot)
+
+    def _begin_motion(self, t: float, state: PlantState, budget: Budget):
+        """The phase that starts from a free ``state`` (touching a wall or not) at ``t``."""
+        gap_to_wall = self.rig.b - abs(state.relative_displacement)
+        if gap_to_wall > CONTACT_TOLERANCE * self.rig.b:
+            return FreeFlight(self.rig, t, state, self._segment)
+        wall = 1 if state.relative_displacement > 0.0 else -1
+        return self._leave_wall(t, self._on_wall(state, wall), wall, budget)
+
+    def _leave_wall(
+        self, t: float, state: PlantState, wall: int, budget: Budget, separating: bool = False
+    ):
+        """Impact if approaching, then free flight, Zeno cascade or sticking (contact.departure)."""
+        rig = self.rig
+        if wall * state.relative_velocity > 0.0:  # still approaching the wall
+            state = self._impact(t, state, wall, budget)
+        flight = FreeFlight(rig, t, state, self._segment)
+        gap_rate = max(-wall * state.relative_velocity, 0.0)
+        kind, s = departure(flight.flow, wall, gap_rate, rig.r, rig.b, separating)
+        if kind == "free" or separating:
+            flight.search.start_on_wall(wall, s if kind == "free" else 0.0)
+            return flight
+        merged = self._merge(state, wall)
+        if kind == "cascade":
+            return Cascade(rig, t, merged, self._segment, wall, s)
+        self._record(StickEvent(t, wall), budget)
+        return Sticking(rig, t, merged, self._segment, wall)
+
+    def _impact(self, t: float, state: PlantState, wall: int, budget: Budget) -> PlantState:
+        """Eq. (2): u'+ = -r u'-, M q1' + m q2' conserved."""
+        rig = self.rig
+        before = state.relative_velocity
+        q1_dot = state.q1_dot - rig.m * (1.0 + rig.r) * before / (rig.M + rig.m)
+        # q2' from the restitution law itself, so that r = 0 leaves exactly no relative speed
+        after = PlantState(state.q1, q1_dot, state.q2, q1_dot + rig.r * before)
+        self._record(ImpactEvent(t, wall, before, after.relative_velocity, after), budget)
+        return after
+
+    def _merge(self, state: PlantState, wall: int) -> PlantState:
+        """Common velocity of the sticking pair (momentum conserved)."""
+        rig = self.rig
+        velocity = (rig.M * state.q1_dot + rig.m * state.q2_dot) / (rig.M + rig.m)
+        return PlantState(state.q1, velocity, state.q1 - wall * rig.b, velocity)

@@ -1,0 +1,198 @@
+"""Headless scene runs (`vines simulate`) and the writers of their output files.
+
+Output directory: ``impacts.csv``, ``events.csv``, ``samples.csv`` and ``summary.json``. Every
+float is written with 17 significant digits, which round-trips float64 exactly. The writers are
+public so that the PLL's closed loop (``vines_pll_node.loop.run_pll_scene``) produces the same
+files.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+import numpy as np
+
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.params import RigParameters
+from vines_rig_sim.events import PlantEvent, PlantState, Samples
+from vines_rig_sim.plant import ImpactPlant
+from vines_rig_sim.scene import Scene
+
+Progress = Callable[[float, float], None]
+"""progress(t_done, t_total), called now and then during a run."""
+
+SAMPLE_COLUMNS = ("t", "q1", "q1_dot", "q2", "q2_dot", "v", "w", "v_prime", "w_prime", "e")
+IMPACT_COLUMNS = ("t", "wall", "rel_vel_before", "rel_vel_after", "q1", "q1_dot", "q2", "q2_dot")
+EVENT_COLUMNS = (
+    "t",
+    "type",
+    "wall",
+    "rel_vel_before",
+    "rel_vel_after",
+    "amplitude",
+    "phase",
+    "omega",
+)
+FLOAT_FORMAT = "%.17g"
+CHUNKS = 100
+"""A run advances in this many chunks, so that progress can be shown."""
+
+
+class SimulateError(VinesError, RuntimeError):
+    """A scene cannot be run headless."""
+
+
+def _float(value: float) -> str:
+    return FLOAT_FORMAT % value
+
+
+def sample_times(t0: float, duration: float, sample_rate: float) -> np.ndarray:
+    """t0 + k / sample_rate in [t0, t0 + duration]; empty for sample_rate 0."""
+    if sample_rate <= 0.0:
+        return np.empty(0)
+    count = math.floor(duration * sample_rate * (1.0 + 1e-12)) + 1
+    times = t0 + np.arange(count) / sample_rate
+    return times[times <= t0 + duration]
+
+
+# --- writers ---
+def write_samples_csv(path: str | Path, rig: RigParameters, samples: Samples) -> None:
+    """samples.csv: SI state, normalized v, w, v', w' (Eqs. 4-6, d/dtau) and base displacement e."""
+    v, w, v_prime, w_prime = rig.to_normalized_state(
+        samples.q1, samples.q1_dot, samples.q2, samples.q2_dot
+    )
+    state = (samples.t, samples.q1, samples.q1_dot, samples.q2, samples.q2_dot)
+    table = np.column_stack((*state, v, w, v_prime, w_prime, samples.e))
+    np.savetxt(
+        path, table, fmt=FLOAT_FORMAT, delimiter=",", header=",".join(SAMPLE_COLUMNS), comments=""
+    )
+
+
+def write_impacts_csv(path: str | Path, events: Iterable[PlantEvent]) -> None:
+    """impacts.csv: time, wall, relative velocity before/after and the state after each impact."""
+    lines = [",".join(IMPACT_COLUMNS)]
+    for e in events:
+        if e.type == "impact":
+            s = e.state
+            values = (e.t, e.rel_vel_before, e.rel_vel_after, s.q1, s.q1_dot, s.q2, s.q2_dot)
+            numbers = [_float(x) for x in values]
+            lines.append(",".join([numbers[0], str(e.wall), *numbers[1:]]))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def write_events_csv(path: str | Path, events: Iterable[PlantEvent]) -> None:
+    """events.csv: every plant event in time order; columns that do not apply are empty."""
+    lines = [",".join(EVENT_COLUMNS)]
+    for e in events:
+        row = dict.fromkeys(EVENT_COLUMNS, "")
+        row["t"], row["type"] = _float(e.t), e.type
+        if hasattr(e, "wall"):
+            row["wall"] = str(e.wall)
+        if e.type == "impact":
+            row["rel_vel_before"] = _float(e.rel_vel_before)
+            row["rel_vel_after"] = _float(e.rel_vel_after)
+        if e.type == "excitation":
+            seg = e.segment
+            row["amplitude"], row["phase"] = _float(seg.amplitude), _float(seg.phase)
+            row["omega"] = _float(seg.omega)
+        lines.append(",".join(row[c] for c in EVENT_COLUMNS))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def write_summary(path: str | Path, summary: dict) -> None:
+    """summary.json (floats round-trip: json writes repr)."""
+    Path(path).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+
+
+def state_summary(rig: RigParameters, t: float, state: PlantState) -> dict:
+    """The state at t in SI and normalized form, for summary.json."""
+    v, w, v_prime, w_prime = rig.to_normalized_state(state.q1, state.q1_dot, state.q2, state.q2_dot)
+    return {
+        "t": t,
+        "q1": state.q1,
+        "q1_dot": state.q1_dot,
+        "q2": state.q2,
+        "q2_dot": state.q2_dot,
+        "v": v,
+        "w": w,
+        "v_prime": v_prime,
+        "w_prime": w_prime,
+    }
+
+
+def event_counts(events: Iterable[PlantEvent]) -> dict[str, int]:
+    counts = Counter(e.type for e in events)
+    return {kind: counts.get(kind, 0) for kind in ("impact", "stick", "separation", "excitation")}
+
+
+# --- running ---
+def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = None) -> dict:
+    """Run ``scene`` headless, write the output files into ``out_dir``, return the summary."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if scene.excitation.mode == "pll":
+        try:
+            from vines_pll_node.loop import run_pll_scene
+        except ImportError as exc:
+            raise SimulateError(f"excitation mode pll needs the PLL package: {exc}") from None
+        return run_pll_scene(scene, out_dir, progress)
+    rig = scene.rig
+    plant = ImpactPlant(rig, scene.initial_state, t0=scene.t0)
+    energy_initial = plant.energy()
+    times = sample_times(scene.t0, scene.duration, scene.sample_rate)
+    t_end = scene.t0 + scene.duration
+    blocks: list[Samples] = []
+    events: list[PlantEvent] = []
+    started = time.perf_counter()
+    for segment in scene.excitation_segments():
+        plant.add_segment(segment)
+    done = 0
+    for chunk in range(1, CHUNKS + 1):
+        t_chunk = t_end if chunk == CHUNKS else scene.t0 + scene.duration * chunk / CHUNKS
+        stop = int(np.searchsorted(times, t_chunk, side="right"))
+        blocks.append(plant.advance_to(t_chunk, times[done:stop]))
+        events.extend(plant.pop_events())
+        done = stop
+        if progress is not None:
+            progress(t_chunk - scene.t0, scene.duration)
+    wall_time = time.perf_counter() - started
+    samples = Samples.concatenate(blocks)
+    write_samples_csv(out_dir / "samples.csv", rig, samples)
+    write_impacts_csv(out_dir / "impacts.csv", events)
+    write_events_csv(out_dir / "events.csv", events)
+    summary = {
+        "scene": scene.source,
+        "description": scene.description,
+        "mode": scene.excitation.mode,
+        "rig": rig.as_dict(),
+        "t0": scene.t0,
+        "duration": scene.duration,
+        "counts": {**event_counts(events), "samples": len(samples)},
+        "final_state": {**state_summary(rig, plant.t, plant.state), "phase": plant.phase},
+        "energy": {"initial": energy_initial, "final": plant.energy()},
+        "wall_time_s": wall_time,
+        "real_time_factor": scene.duration / wall_time if wall_time > 0 else None,
+    }
+    write_summary(out_dir / "summary.json", summary)
+    return summary
+
+
+def terminal_progress(stream=None) -> Progress | None:
+    """A one-line percentage on ``stream`` (stderr) when it is a TTY, else None."""
+    stream = stream or sys.stderr
+    if not stream.isatty():
+        return None
+
+    def show(t_done: float, t_total: float) -> None:
+        percent = 100.0 * t_done / t_total if t_total > 0 else 100.0
+        end = "\n" if t_done >= t_total else ""
+        stream.write(f"\rsimulating: {percent:5.1f}% of {t_total:g} s{end}")
+        stream.flush()
+
+    return show
