@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import os
 import random
 from pathlib import Path
+
+from vines_msgs_py.errors import VinesError
 
 FASTDDS_PROFILE = Path(__file__).with_name("fastdds_profile.xml")
 DOMAIN_ID_RANGE = (1, 101)
@@ -34,3 +37,240 @@ def ros_environment(
 def apply_ros_environment(domain_id: int | None = None) -> None:
     """Set the vines DDS environment in this process (before the first ``rclpy.init``)."""
     os.environ.update(ros_environment(domain_id, base={}))
+
+
+# --- helpers shared by every vines node and by `vines run` ---------------------------
+SPIN_TIMEOUT_S = 0.05
+"""Every spin uses a finite timeout: EventsExecutor in rclpy 7.1.6 hangs without one."""
+BATCH_S = 0.01
+"""Native spin time between checks of a node's or a run's end (see :func:`spin_until`)."""
+
+
+def make_executor(context, kind: str = "events"):
+    """A SingleThreadedExecutor (``"single"``) or an EventsExecutor (``"events"``).
+
+    Never MultiThreadedExecutor (50-100x slower here). Callers must spin with finite
+    timeouts only (:func:`spin_until`).
+    """
+    if kind == "single":
+        from rclpy.executors import SingleThreadedExecutor
+
+        return SingleThreadedExecutor(context=context)
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    raise ValueError(f"executor must be 'single' or 'events', got {kind!r}")
+
+
+def spin_until(executor, done, timeout: float, batch: float | None = None) -> bool:
+    """Spin ``executor`` with finite timeouts until ``done()`` or ``timeout`` s of wall time.
+
+    Without ``batch``: ``spin_once`` calls, ``done()`` checked after every callback. With
+    ``batch`` (s): the executor runs natively for up to ``batch`` s between checks (an
+    EventsExecutor then pays one Python round trip per batch, not per callback: several
+    times faster for a busy loop). Never blocks longer than ``SPIN_TIMEOUT_S`` or ``batch``
+    in one native call. Returns ``done()``.
+    """
+    import time
+
+    from rclpy.task import Future
+
+    never = Future()
+    deadline = time.monotonic() + timeout
+    while not done():
+        remaining = deadline - time.monotonic()
+        if remaining <= 0.0:
+            return bool(done())
+        if batch is None:
+            executor.spin_once(timeout_sec=min(SPIN_TIMEOUT_S, remaining))
+        else:
+            executor.spin_until_future_complete(never, timeout_sec=min(batch, remaining))
+    return True
+
+
+def parse_wait_for(entries) -> dict[str, int]:
+    """``["/vines/plant/state=2", ...]`` -> {topic: minimum matched subscribers}."""
+    counts: dict[str, int] = {}
+    for entry in entries or ():
+        topic, sep, count = str(entry).rpartition("=")
+        if not sep or not topic.startswith("/") or not count.isdigit():
+            raise ValueError(f"wait_for entry must look like '/topic=count', got {entry!r}")
+        counts[topic] = int(count)
+    return counts
+
+
+def format_wait_for(counts: dict[str, int]) -> list[str]:
+    return [f"{topic}={count}" for topic, count in counts.items() if count > 0]
+
+
+def clean_dead_shared_memory() -> None:
+    """``fastdds shm clean``: remove the Fast DDS segments of dead processes (~0.2 s).
+
+    Needed only after a process was SIGKILLed; live participants' segments are kept."""
+    import subprocess
+    import sys
+
+    fastdds = Path(sys.executable).with_name("fastdds")
+    subprocess.run([str(fastdds), "shm", "clean"], capture_output=True, check=False, timeout=30)
+
+
+def raise_keyboard_interrupt_on_sigterm() -> None:
+    """Make SIGTERM behave like Ctrl-C (KeyboardInterrupt in the main thread).
+
+    rclpy installs no signal handlers for a non-default Context; vines spins with finite
+    timeouts, so the exception is raised within one spin timeout and ``finally`` blocks run
+    (a recorder closes its bag)."""
+    import signal
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    signal.signal(signal.SIGTERM, handler)
+
+
+def run_node_process(node_class, argv: list[str] | None = None, executor_kind: str = "events"):
+    """Entry point body of a vines node process; returns the exit code.
+
+    ``rclpy.init`` with the process's ``--ros-args`` (params files, ``-p name:=value``),
+    ``node_class(context=ctx)``, spin with finite timeouts until ``node.finished``, then
+    ``node.exit_code``; on SIGINT/SIGTERM (KeyboardInterrupt) the node is closed
+    (``node.close()``) and destroyed, and the exit code is 0. A VinesError during set-up
+    (bad scene, handshake timeout) prints one line and gives exit code 2.
+    """
+    import sys
+
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    argv = sys.argv if argv is None else argv
+    raise_keyboard_interrupt_on_sigterm()
+    context = rclpy.Context()
+    rclpy.init(args=argv, context=context)
+    node = None
+    executor = make_executor(context, executor_kind)
+    try:
+        node = node_class(context=context)
+        executor.add_node(node)
+        spin_until(executor, lambda: node.finished or not context.ok(), math.inf, BATCH_S)
+        return int(getattr(node, "exit_code", 0))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        return 0  # stopped from outside: clean shutdown below
+    except VinesError as exc:
+        print(f"{getattr(node_class, 'NODE_NAME', 'vines')}: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()
+            executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        if context.ok():
+            rclpy.shutdown(context=context)
+
+
+# --- publishing with counts, the start-up gate and the end of a node -----------------
+class CountingPublisher:
+    """A publisher for one :class:`vines_msgs_py.topics.Topic` that counts what it sent.
+
+    ``wanted`` tells whether anybody is subscribed: nodes build and serialize a message
+    only when it is (nothing serializes samples nobody subscribed to).
+    """
+
+    def __init__(self, node, topic) -> None:
+        self.topic = topic
+        self.publisher = node.create_publisher(topic.msg_class(), topic.name, topic.qos())
+        self.count = 0
+
+    @property
+    def wanted(self) -> bool:
+        return self.publisher.get_subscription_count() > 0
+
+    def publish(self, msg) -> None:
+        self.publisher.publish(msg)
+        self.count += 1
+
+    def wait_acked(self, timeout: float) -> bool:
+        from rclpy.duration import Duration
+
+        return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9)))
+
+
+class HandshakeError(VinesError, TimeoutError):
+    """Discovery did not match the expected subscribers in time."""
+
+
+class StartupGate:
+    """The start-up handshake: open once every listed publisher has its matched subscribers.
+
+    ``required`` maps topic names to minimum counts (the ``wait_for`` parameter); ``extra``
+    are further (description, predicate) conditions (e.g. "a command publisher is matched").
+    :meth:`is_open` raises :class:`HandshakeError` after ``timeout`` s of wall time.
+    """
+
+    def __init__(self, publishers, required: dict[str, int], timeout: float, extra=()) -> None:
+        import time
+
+        by_topic = {pub.topic.name: pub for pub in publishers}
+        unknown = sorted(set(required) - set(by_topic))
+        if unknown:
+            raise HandshakeError(f"wait_for names topics this node does not publish: {unknown}")
+        self._checks = [
+            (f"{topic}: {{}} of {count} subscribers", by_topic[topic], count)
+            for topic, count in required.items()
+        ]
+        self._extra = list(extra)
+        self._deadline = time.monotonic() + timeout
+        self._timeout = timeout
+        self._open = False
+
+    def _missing(self) -> list[str]:
+        missing = []
+        for text, pub, count in self._checks:
+            matched = pub.publisher.get_subscription_count()
+            if matched < count:
+                missing.append(text.format(matched))
+        missing += [text for text, predicate in self._extra if not predicate()]
+        return missing
+
+    def is_open(self) -> bool:
+        import time
+
+        if self._open:
+            return True
+        missing = self._missing()
+        if not missing:
+            self._open = True
+        elif time.monotonic() > self._deadline:
+            raise HandshakeError(
+                f"start-up handshake timed out after {self._timeout} s: {'; '.join(missing)}"
+            )
+        return self._open
+
+
+def publish_end(
+    events: CountingPublisher, publishers, t: float, extra=None, ack_timeout: float = 2.0
+) -> bool:
+    """Publish the node's ``end`` event (time ``t``, ``extra`` fields, per-topic counts), then
+    wait (finite) until every reliable publisher's data is acknowledged. Returns whether all
+    were (a subscriber that died without unmatching makes this wait the full timeout)."""
+    from vines_msgs_py import topics
+
+    counts = {pub.topic.name: pub.count for pub in publishers if pub is not events}
+    counts[events.topic.name] = events.count + 1  # the end event itself
+    fields = {"t": t, **(extra or {}), **topics.end_fields(counts)}
+    events.publish(topics.encode_record(topics.END_EVENT, fields))
+    return all(pub.wait_acked(ack_timeout) for pub in publishers)
+
+
+def declare_common_parameters(node) -> None:
+    """The parameters every vines node takes (docs/interfaces.md, "Node parameters")."""
+    node.declare_parameter("scene", "")
+    node.declare_parameter("mode", "lockstep")
+    node.declare_parameter("real_time_factor", 1.0)
+    node.declare_parameter("wait_for", [""])  # a string array; "" entries are ignored
+    node.declare_parameter("startup_timeout", 20.0)
+
+
+def wait_for_parameter(node) -> dict[str, int]:
+    return parse_wait_for(entry for entry in node.get_parameter("wait_for").value if entry)

@@ -1,0 +1,133 @@
+"""Shared fixtures: an isolated ROS 2 world per test, and checks for leftovers.
+
+``ros`` gives each test its own rclpy Context on its own domain id with one executor
+(SingleThreadedExecutor by default, ``@pytest.mark.parametrize("ros", ["events"],
+indirect=True)`` for an EventsExecutor), spun only with finite timeouts, and tears it all
+down. The DDS environment (localhost discovery, the vines Fast DDS profile) is set for the
+whole session before any rclpy.init, and inherited by child processes.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from vines_msgs_py.ros_env import apply_ros_environment, pick_domain_id, spin_until
+
+REPO = Path(__file__).resolve().parents[1]
+SHM = Path("/dev/shm")
+
+apply_ros_environment()
+os.environ.setdefault("PYTHONFAULTHANDLER", "1")
+ROS_TEST_TIMEOUT_S = 120
+"""Hard limit of a ``ros`` test: a native deadlock ends the run with stack dumps, never hangs."""
+
+
+def pytest_collection_modifyitems(items) -> None:
+    for item in items:
+        if item.get_closest_marker("ros") and not item.get_closest_marker("timeout"):
+            item.add_marker(pytest.mark.timeout(ROS_TEST_TIMEOUT_S, method="thread"))
+
+
+@dataclass
+class RosWorld:
+    """One test's ROS world: context, domain id, executor and the nodes it owns."""
+
+    context: object
+    domain_id: int
+    executor: object
+    nodes: list = field(default_factory=list)
+
+    def add(self, node):
+        """Register ``node`` with the executor; it is destroyed at teardown."""
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def spin_until(self, done, timeout: float) -> bool:
+        return spin_until(self.executor, done, timeout)
+
+    def env(self) -> dict[str, str]:
+        """The environment for child processes that must join this world."""
+        from vines_msgs_py.ros_env import ros_environment
+
+        return ros_environment(self.domain_id)
+
+
+@pytest.fixture
+def ros(request):
+    import rclpy
+
+    from vines_msgs_py.ros_env import make_executor
+
+    kind = getattr(request, "param", "single")
+    context = rclpy.Context()
+    domain_id = pick_domain_id()
+    rclpy.init(context=context, domain_id=domain_id)
+    world = RosWorld(context, domain_id, make_executor(context, kind))
+    try:
+        yield world
+    finally:
+        for node in reversed(world.nodes):
+            close = getattr(node, "close", None)
+            if close is not None:
+                close()
+            world.executor.remove_node(node)
+            node.destroy_node()
+        world.executor.shutdown(timeout_sec=1.0)
+        rclpy.shutdown(context=context)
+
+
+def zombie_shm_segments() -> set[str]:
+    """Fast DDS shared-memory files whose owner is dead (their ``_el`` lock is free).
+
+    This is the test ``fastdds shm clean`` applies; a live owner holds the lock.
+    """
+    zombies = set()
+    for lock_file in SHM.glob("fastrtps_*_el"):
+        try:
+            fd = os.open(lock_file, os.O_RDONLY)
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            continue  # held by a live process
+        else:
+            fcntl.flock(fd, fcntl.LOCK_UN)
+            zombies.add(lock_file.name[: -len("_el")])
+        finally:
+            os.close(fd)
+    return zombies
+
+
+@pytest.fixture
+def no_shm_leftovers():
+    """Fail if the test leaves new dead Fast DDS segments in /dev/shm."""
+    before = zombie_shm_segments()
+    yield
+    leaked = zombie_shm_segments() - before
+    assert not leaked, f"stale Fast DDS shared memory left behind: {sorted(leaked)}"
+
+
+def vines_command(*args: str) -> list[str]:
+    """``python -m vines_cli ARGS`` with the venv's interpreter."""
+    return [sys.executable, "-m", "vines_cli", *args]
+
+
+def processes_in_session(session_id: int) -> list[int]:
+    """Live processes of a session: start a command with ``start_new_session=True`` and,
+    after it exited, this lists whatever it orphaned (orphans keep the session id)."""
+    out = subprocess.run(["ps", "-eo", "pid=,sid=,stat="], capture_output=True, text=True)
+    alive = []
+    for row in out.stdout.strip().splitlines():
+        pid, sid, stat = row.split()[:3]
+        if int(sid) == session_id and not stat.startswith("Z"):
+            alive.append(int(pid))
+    return alive

@@ -1,0 +1,132 @@
+"""Lock-step closed loop over ROS 2 in one process: same result as the headless loop."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from vines_cli.run import RunPlan, run_in_process, write_resolved_scene
+from vines_msgs_py import topics
+from vines_pll_node.loop import run_closed_loop
+from vines_rig_sim.excitation import ExcitationSegment
+from vines_rig_sim.plant import ImpactPlant
+from vines_rig_sim.scene import load_scene
+
+pytestmark = pytest.mark.ros
+
+FAST_SETTLE = ["pll.settle_tolerance=0.02", "pll.decay_duration=0.5"]
+"""The paper's experiment, shortened: settle at a looser tolerance, a short decay."""
+
+
+def headless(scene):
+    return run_closed_loop(
+        scene.rig,
+        scene.initial_state,
+        scene.pll,
+        scene.excitation.G,
+        scene.duration,
+        scene.sample_rate,
+        t0=scene.t0,
+    )
+
+
+def ros_run(ros, tmp_path, scene, **plan):
+    path = write_resolved_scene(scene, tmp_path)
+    nodes = ("plant", "pll") if scene.pll is not None else ("plant",)
+    return run_in_process(
+        RunPlan(path, nodes=nodes, **plan), context=ros.context, executor=ros.executor, timeout=60
+    )
+
+
+@pytest.mark.parametrize("ros", ["events", "single"], indirect=True)
+def test_lockstep_locks_releases_at_zero_crossing_and_equals_headless(ros, tmp_path):
+    scene = load_scene("paper_experiment", FAST_SETTLE)
+    result = ros_run(ros, tmp_path, scene)
+    reference = headless(scene)
+
+    # the PLL locked and released, at the same control instants as without ROS
+    for kind in ("lock", "settle", "release"):
+        assert result.pll(kind) is not None, kind
+        assert result.pll(kind).fields["t"] == reference.event(kind).t, kind
+    assert result.pll("cannot_lock") is None
+
+    # same impacts, bit for bit (same cores, same calls, float64 on the wire)
+    impacts = result.plant("impact")
+    expected = [e for e in reference.plant_events if e.type == "impact"]
+    assert len(impacts) == len(expected) > 100
+    for got, want in zip(impacts, expected, strict=True):
+        assert got.fields["t"] == want.t
+        assert got.fields["rel_vel_after"] == want.rel_vel_after
+        assert got.fields["state.q1"] == want.state.q1
+    assert result.sim_time_s == reference.t_end
+
+    # one measurement and one command per control step; no sample built for nobody
+    published = topics.published_counts(result.ends["plant"])
+    assert published[topics.MEASUREMENT.name] == reference.control_steps
+    assert (
+        topics.published_counts(result.ends["pll"])[topics.COMMAND.name] == reference.control_steps
+    )
+    assert published[topics.STATE.name] == 0
+
+    # the drive is switched off exactly at a zero crossing of the segment it ends
+    fields = ("t_start", "amplitude", "phase", "omega")
+    segments = [
+        ExcitationSegment(*(r.fields[f"segment.{k}"] for k in fields))
+        for r in result.plant("excitation")
+    ]
+    release_time = result.pll("release").fields["t"]
+    off = next(i for i, s in enumerate(segments) if s.amplitude == 0.0)
+    assert segments[off].t_start == release_time
+    driving = segments[off - 1]
+    # between control instants, within half a period of the last drive segment
+    rate = scene.pll.control_rate
+    assert release_time != scene.t0 + round((release_time - scene.t0) * rate) / rate
+    assert driving.t_start < release_time <= driving.t_start + math.pi / driving.omega
+    assert abs(driving.value(release_time)) <= 1e-9 * driving.amplitude
+    assert math.cos(driving.phase_at(release_time)) ** 2 == pytest.approx(1.0, abs=1e-12)
+
+
+def test_cannot_lock_over_ros(ros, tmp_path):
+    scene = load_scene("pll_cannot_lock", ["duration=20.0"])
+    result = ros_run(ros, tmp_path, scene)
+    reference = headless(scene)
+    summary = result.summary()
+    assert summary["cannot_lock"] and reference.event("cannot_lock") is not None
+    assert summary["lock_time"] is None
+    assert summary["cannot_lock_reason"]
+    assert result.pll("cannot_lock").fields["t"] == reference.event("cannot_lock").t
+
+
+def test_record_hook_starts_the_analyzer_before_the_plant_publishes(ros, tmp_path):
+    scene = load_scene("paper_experiment", [*FAST_SETTLE, "output.sample_rate=200.0"])
+    path = write_resolved_scene(scene, tmp_path)
+    bag = tmp_path / "bag"
+    plan = RunPlan(path, nodes=("plant", "pll", "analyzer"), record_dir=bag)
+    result = run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)
+    recording = result.analyzer_summary
+    assert (bag / "metadata.yaml").is_file()
+    assert not recording["gaps"]  # the handshake: nothing published before it subscribed
+    counts = recording["messages"]
+    published = topics.published_counts(result.ends["plant"])
+    for topic, count in published.items():
+        assert counts[topic]["received"] == count, topic
+    samples = round(result.sim_time_s * scene.sample_rate) + 1  # t0 included
+    assert counts[topics.STATE.name]["received"] == samples
+    assert recording["backbone"]["points"]
+
+
+def test_free_decay_starts_no_pll_and_equals_the_headless_plant(ros, tmp_path):
+    scene = load_scene(
+        "paper_experiment",
+        ["excitation={mode: free}", "pll=", "duration=2.0", "output.sample_rate=0"],
+    )
+    result = ros_run(ros, tmp_path, scene)
+    assert "pll" not in result.ends and result.pll_events == []
+    plant = ImpactPlant(scene.rig, scene.initial_state, scene.t0)
+    plant.advance_to(scene.t0 + scene.duration)  # one call: the flow does not depend on steps
+    expected = [e for e in plant.pop_events() if e.type == "impact"]
+    impacts = result.plant("impact")
+    assert len(impacts) == len(expected) > 10
+    assert [r.fields["t"] for r in impacts] == [e.t for e in expected]
+    assert result.sim_time_s == scene.t0 + scene.duration

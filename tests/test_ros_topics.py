@@ -1,0 +1,138 @@
+"""Topic encodings: exact float64 round trips through rclpy's CDR and through rosbags."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict
+
+import pytest
+from rclpy.serialization import deserialize_message, serialize_message
+from rosbags.typesys import Stores, get_typestore
+
+from vines_msgs_py import topics
+from vines_rig_sim.events import ImpactEvent, PlantState
+from vines_rig_sim.excitation import ExcitationSegment
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+
+
+def through_rosbags(msg, topic: topics.Topic):
+    """rclpy's serialized bytes as a bag reader decodes them (checks the CDR layout)."""
+    return TYPESTORE.deserialize_cdr(serialize_message(msg), topic.type_name)
+
+
+def through_rclpy(msg, topic: topics.Topic):
+    return deserialize_message(serialize_message(msg), topic.msg_class())
+
+
+@pytest.mark.parametrize("reader", [through_rclpy, through_rosbags])
+def test_state_round_trip_keeps_every_field(reader):
+    sample = topics.JointSample(12.345678901, 0.0123, -0.45, 0.0071, 1.25e-3, -3.5)
+    decoded = topics.decode_state(reader(topics.encode_state(sample), topics.STATE))
+    assert decoded[1:] == sample[1:]  # float64 fields exact
+    assert abs(decoded.t - sample.t) <= 0.5e-9 + 1e-15  # the stamp has ns resolution
+
+
+def test_state_arrays_have_equal_length():
+    msg = topics.encode_state(topics.JointSample(0.0, 1.0, 2.0, 3.0, 4.0, 5.0))
+    assert len(msg.name) == len(msg.position) == len(msg.velocity) == len(msg.effort) == 2
+
+
+@pytest.mark.parametrize("reader", [through_rclpy, through_rosbags])
+def test_command_carries_release_time_exactly(reader):
+    segment = ExcitationSegment(0.37, 5.2e-4, 1.0 + 2.0**-40, 54.7)
+    # a release between control instants: its zero crossing must survive the wire bit for bit
+    rest = segment.followed_by_rest(0.371)
+    decoded = topics.decode_command(
+        reader(topics.encode_command(0.37, [segment, rest], "released"), topics.COMMAND)
+    )
+    assert decoded.t_control == 0.37
+    assert decoded.drive_state == "released"
+    assert decoded.segments == [tuple(asdict(segment).values()), tuple(asdict(rest).values())]
+    assert abs(segment.value(decoded.segments[1].t_start)) <= 1e-9 * segment.amplitude
+    # the same instant rounded to a ns stamp misses the zero crossing by far more
+    sec, nanosec = topics.stamp_fields(rest.t_start)
+    assert abs(segment.value(sec + nanosec * 1e-9)) > 1e-9 * segment.amplitude
+
+
+def test_empty_command_is_valid():
+    msg = topics.encode_command(0.25, [])
+    assert topics.decode_command(through_rosbags(msg, topics.COMMAND)) == (0.25, "driving", [])
+
+
+@pytest.mark.parametrize("reader", [through_rclpy, through_rosbags])
+def test_event_record_round_trip(reader):
+    state = PlantState(0.01, -0.2, 0.025, 0.3)
+    event = ImpactEvent(t=1.0 / 3.0, wall=-1, rel_vel_before=-0.5, rel_vel_after=0.325, state=state)
+    fields = topics.flatten_fields(event)
+    assert fields == topics.flatten_fields(asdict(event))  # dataclass or mapping alike
+    assert "type" not in fields and fields["state.q2_dot"] == 0.3
+    record = topics.decode_record(
+        reader(topics.encode_record(event.type, fields), topics.PLANT_EVENTS)
+    )
+    assert record.kind == "impact"
+    assert record.fields == fields
+    assert record.fields["t"] == 1.0 / 3.0
+
+
+def test_end_record_is_recognised_without_decoding():
+    end = serialize_message(topics.encode_record(topics.END_EVENT, {"t": 1.0}))
+    assert topics.is_end_record(end)
+    for kind in ("impact", "endx", "en"):
+        assert not topics.is_end_record(serialize_message(topics.encode_record(kind, {"t": 1.0})))
+
+
+def test_end_record_counts():
+    counts = {topics.STATE.name: 1234, topics.CLOCK.name: 7}
+    msg = topics.encode_record(topics.END_EVENT, topics.end_fields(counts))
+    assert (
+        topics.published_counts(topics.decode_record(through_rosbags(msg, topics.PLANT_EVENTS)))
+        == counts
+    )
+
+
+def test_status_round_trip():
+    msg = topics.encode_status(
+        2.5, "cannot_lock", {"sigma_c": -1.0 / 7.0}, level=2, reason="no lock"
+    )
+    status = topics.decode_status(through_rosbags(msg, topics.PLL_STATUS))
+    assert status == ("cannot_lock", {"t": 2.5, "sigma_c": -1.0 / 7.0}, "no lock")
+
+
+def test_description_round_trip():
+    description = {
+        "rig": {"M": 3.807, "b": 0.015},
+        "scene": {"duration": 0.1 + 0.2},
+        "nodes": ["plant"],
+    }
+    msg = topics.encode_description(description)
+    assert topics.decode_description(through_rosbags(msg, topics.DESCRIPTION)) == description
+    with pytest.raises(ValueError, match="scene"):
+        topics.encode_description({"rig": {}})
+
+
+@pytest.mark.parametrize("period", [0.01, 1e-3, 1.0 / 3.0])
+@pytest.mark.parametrize("t0", [0.0, 0.25])
+def test_snap_to_grid_recovers_control_instants_bit_exactly(period, t0):
+    for n in (0, 1, 7, 999, 123_456):
+        t_n = t0 + n * period
+        msg = topics.encode_clock(t_n)
+        assert topics.snap_to_grid(msg.clock, t0, period) == (n, t_n)
+
+
+def test_snap_to_grid_rejects_off_grid_stamps():
+    msg = topics.encode_clock(0.0123)
+    with pytest.raises(ValueError, match="grid"):
+        topics.snap_to_grid(msg.clock, 0.0, 0.01)
+
+
+def test_stamp_fields_split():
+    assert topics.stamp_fields(1.5) == (1, 500_000_000)
+    assert topics.stamp_fields(2.0 - 1e-10) == (2, 0)
+    assert math.isclose(topics.stamp_seconds(topics.encode_clock(7.25).clock), 7.25)
+
+
+def test_all_topics_have_importable_types():
+    for topic in topics.ALL_TOPICS:
+        assert topic.msg_class().__name__ == topic.type_name.rsplit("/", 1)[1]
+        assert topic.qos().depth == topic.depth

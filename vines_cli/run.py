@@ -1,0 +1,608 @@
+"""``vines run``: a scene over ROS 2, without launch files.
+
+By default every node runs in this process on one executor (an EventsExecutor spun with
+finite timeouts; ``--executor single`` for a SingleThreadedExecutor). ``--processes`` starts
+each node as its own ``python -m <package>`` process with the venv's interpreter, the full
+environment plus the vines ROS settings (localhost discovery, the Fast DDS profile, one
+domain id) and a params file, and shuts them all down on the end of the scene, Ctrl-C or
+SIGTERM. Only the nodes a scene needs are started: the PLL for ``excitation.mode: pll``, the
+analyzer (recorder) with ``--record DIR``. Start-up handshake, topics and the analyzer's
+contract: docs/interfaces.md.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from vines_msgs_py import topics
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.ros_env import format_wait_for, pick_domain_id, ros_environment
+
+MODES = ("lockstep", "realtime")
+NODE_CLASSES = {
+    "plant": ("vines_rig_sim", "vines_rig_sim.node", "PlantNode"),
+    "pll": ("vines_pll_node", "vines_pll_node.node", "PLLNode"),
+    "analyzer": ("vines_decay_analyzer", "vines_decay_analyzer.node", "AnalyzerNode"),
+}
+"""node role -> (package started with ``python -m``, module, class for in-process runs)."""
+START_ORDER = ("analyzer", "pll", "plant")
+"""Subscribers first; the handshake makes the order a matter of speed, not correctness."""
+SHUTDOWN_GRACE_S = 15.0
+"""After the plant's end: how long the other nodes get to finish before SIGTERM."""
+TERMINATE_GRACE_S = 5.0
+"""After SIGTERM: how long a process gets before SIGKILL."""
+
+
+class RunError(VinesError):
+    """A ``vines run`` request cannot be carried out (a node failed, a timeout)."""
+
+
+@dataclass
+class RunPlan:
+    """What one run starts: its nodes, their parameters and the start-up counts."""
+
+    scene_path: Path
+    mode: str = "lockstep"
+    real_time_factor: float = 1.0
+    nodes: tuple[str, ...] = ("plant",)
+    record_dir: Path | None = None
+    watchdog_timeout: float | None = None
+    startup_timeout: float = 20.0
+
+    @property
+    def sim_time(self) -> bool:
+        return self.mode == "lockstep" or self.real_time_factor != 1.0
+
+    def wait_for(self, role: str) -> dict[str, int]:
+        """Minimum matched subscribers per published topic before ``role`` publishes.
+
+        The run monitor subscribes to both events topics and the status; the PLL to the
+        measurement, the plant's events and (sim time) ``/clock``; the plant to commands; the
+        recorder to every topic, and in sim time its time source to ``/clock`` once more.
+        """
+        pll, rec = int("pll" in self.nodes), int("analyzer" in self.nodes)
+        if role == "plant":
+            counts = {
+                topics.MEASUREMENT.name: pll + rec,
+                topics.PLANT_EVENTS.name: 1 + pll + rec,
+                topics.STATE.name: rec,
+                topics.CLOCK.name: (pll + rec) * self.sim_time + rec,
+                topics.DESCRIPTION.name: rec,
+            }
+        else:
+            counts = {
+                topics.COMMAND.name: 1 + rec,
+                topics.PLL_EVENTS.name: 1 + rec,
+                topics.PLL_STATUS.name: 1 + rec,
+                topics.PLL_LOOP.name: rec,
+            }
+        return {topic: count for topic, count in counts.items() if count}
+
+    def parameters(self, role: str) -> dict[str, object]:
+        """ROS parameters of node ``role`` (docs/interfaces.md, "Node parameters")."""
+        params: dict[str, object] = {
+            "scene": str(self.scene_path),
+            "mode": self.mode,
+            "real_time_factor": self.real_time_factor,
+            "startup_timeout": self.startup_timeout,
+            "use_sim_time": self.sim_time and role != "plant",  # the plant is the clock
+        }
+        if role in ("plant", "pll"):
+            params["wait_for"] = format_wait_for(self.wait_for(role)) or [""]
+        if role == "plant" and self.watchdog_timeout is not None:
+            params["watchdog_timeout"] = self.watchdog_timeout
+        if role == "analyzer":
+            params["record_dir"] = str(self.record_dir)
+        return params
+
+    def write_params_file(self, path: Path) -> Path:
+        """A ROS params file with one section per node."""
+        import yaml
+
+        document = {}
+        for role in self.nodes:
+            module = _node_module(role)
+            name = getattr(module, "NODE_NAME", f"vines_{role}")
+            document[name] = {"ros__parameters": self.parameters(role)}
+        path.write_text(yaml.safe_dump(document, sort_keys=False))
+        return path
+
+
+def _node_module(role: str):
+    import importlib
+
+    module_name = NODE_CLASSES[role][1]
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name != module_name:
+            raise
+        raise RunError(f"the {role} node ({module_name}) is not available") from None
+
+
+# --- what the run saw --------------------------------------------------------------------
+@dataclass
+class RunResult:
+    """Every event record the run monitor received, the last PLL status, the end records."""
+
+    plant_events: list[topics.Record] = field(default_factory=list)
+    pll_events: list[topics.Record] = field(default_factory=list)
+    ends: dict[str, topics.Record] = field(default_factory=dict)
+    status: topics.Status | None = None
+    wall_time_s: float = 0.0
+    interrupted: bool = False
+    analyzer_summary: dict | None = None
+
+    def plant(self, kind: str) -> list[topics.Record]:
+        return [r for r in self.plant_events if r.kind == kind]
+
+    def pll(self, kind: str) -> topics.Record | None:
+        return next((r for r in self.pll_events if r.kind == kind), None)
+
+    @property
+    def sim_time_s(self) -> float:
+        end = self.ends.get("plant")
+        return end.fields["t"] if end else math.nan
+
+    @property
+    def plant_wall_time_s(self) -> float:
+        """Wall time of the plant from the end of the start-up handshake to its end."""
+        end = self.ends.get("plant")
+        return end.fields["wall_time_s"] if end else math.nan
+
+    def summary(self) -> dict:
+        lock, release, cannot = self.pll("lock"), self.pll("release"), self.pll("cannot_lock")
+        late, watchdog = self.plant("late_ticks"), self.plant("watchdog")
+        wall = self.plant_wall_time_s
+        rtf = self.sim_time_s / wall if wall > 0.0 else None
+        return {
+            "impacts": len(self.plant("impact")),
+            "lock_time": lock.fields["t"] if lock else None,
+            "sigma_c_at_lock": lock.fields["sigma_c"] if lock else None,
+            "release_time": release.fields["t"] if release else None,
+            "cannot_lock": cannot is not None,
+            "cannot_lock_reason": self.status.reason if cannot and self.status else None,
+            "late_ticks": late[-1].fields if late else None,
+            "watchdog": watchdog[0].fields if watchdog else None,
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.plant_wall_time_s,
+            "total_wall_time_s": self.wall_time_s,
+            "real_time_factor": rtf,
+            "interrupted": self.interrupted,
+            "analyzer": self.analyzer_summary,
+        }
+
+
+class Progress:
+    """One status line on a TTY: phase, sim time, real-time factor (5 updates/s at most)."""
+
+    def __init__(self, stream=sys.stderr) -> None:
+        self.stream = stream
+        self.enabled = stream.isatty()
+        self._start: tuple[float, float] | None = None  # (wall, sim) at the first report
+        self._last = 0.0
+
+    def __call__(self, phase: str, t: float) -> None:
+        now = time.perf_counter()
+        if self._start is None:
+            self._start = (now, t)
+        if not self.enabled or now - self._last < 0.2:
+            return
+        self._last = now
+        phase = "decaying" if phase == "released" else phase
+        wall0, t0 = self._start
+        rtf = (t - t0) / (now - wall0) if now > wall0 else 0.0
+        self.stream.write(f"\rvines run: {phase:<12} t = {t:9.3f} s   {rtf:7.1f}x real time ")
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled and self._last:
+            self.stream.write("\n")
+
+
+def make_monitor(
+    context,
+    result: RunResult,
+    progress: Progress | None,
+    watch_clock: bool,
+    watch_backbone: bool = False,
+):
+    """The run monitor node: collects the events, the status (for progress) and, with
+    ``watch_backbone``, the analyzer's live result."""
+    from rclpy.node import Node
+
+    node = Node("vines_run_monitor", context=context)
+
+    def on_plant_event(msg) -> None:
+        record = topics.decode_record(msg)
+        if record.kind == topics.END_EVENT:
+            result.ends["plant"] = record
+        else:
+            result.plant_events.append(record)
+
+    def on_pll_event(msg) -> None:
+        record = topics.decode_record(msg)
+        if record.kind == topics.END_EVENT:
+            result.ends["pll"] = record
+        else:
+            result.pll_events.append(record)
+
+    def on_status(msg) -> None:
+        result.status = topics.decode_status(msg)
+        if progress is not None:
+            progress(result.status.phase, result.status.values["t"])
+
+    def on_clock(msg) -> None:
+        progress("decaying", topics.stamp_seconds(msg.clock))
+
+    def on_backbone(msg) -> None:
+        result.analyzer_summary = {"backbone": json.loads(msg.data)}
+
+    subscriptions = [
+        (topics.PLANT_EVENTS, on_plant_event),
+        (topics.PLL_EVENTS, on_pll_event),
+        (topics.PLL_STATUS, on_status),
+    ]
+    if watch_clock and progress is not None and progress.enabled:
+        subscriptions.append((topics.CLOCK, on_clock))
+    if watch_backbone:  # the analyzer runs in its own process: its result comes by topic
+        from vines_decay_analyzer.node import BACKBONE
+
+        subscriptions.append((BACKBONE, on_backbone))
+    for topic, callback in subscriptions:
+        node.create_subscription(topic.msg_class(), topic.name, callback, topic.qos())
+    return node
+
+
+def _expected_ends(plan: RunPlan) -> set[str]:
+    return {role for role in plan.nodes if role in ("plant", "pll")}
+
+
+# --- one process, one executor -------------------------------------------------------------
+def run_in_process(
+    plan: RunPlan,
+    *,
+    executor_kind: str = "events",
+    timeout: float = 600.0,
+    progress: Progress | None = None,
+    domain_id: int | None = None,
+    context=None,
+    executor=None,
+) -> RunResult:
+    """Every node of ``plan`` plus the run monitor in this process on one executor.
+
+    With ``context`` and ``executor`` given (e.g. a test's), they are used and left alive;
+    otherwise a fresh Context on its own domain id and an executor are made and shut down.
+    """
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from vines_msgs_py.ros_env import (
+        BATCH_S,
+        make_executor,
+        raise_keyboard_interrupt_on_sigterm,
+        spin_until,
+    )
+
+    owned = context is None
+    if owned:
+        raise_keyboard_interrupt_on_sigterm()
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain_id or pick_domain_id())
+        executor = make_executor(context, executor_kind)
+    result = RunResult()
+    nodes = {}
+    try:
+        nodes["monitor"] = make_monitor(context, result, progress, "pll" not in plan.nodes)
+        executor.add_node(nodes["monitor"])
+        for role in START_ORDER:
+            if role in plan.nodes:
+                node_class = getattr(_node_module(role), NODE_CLASSES[role][2])
+                overrides = [Parameter(k, value=v) for k, v in plan.parameters(role).items()]
+                nodes[role] = node_class(parameter_overrides=overrides, context=context)
+                executor.add_node(nodes[role])
+        workers = [node for role, node in nodes.items() if role != "monitor"]
+        start = time.perf_counter()
+
+        def done() -> bool:
+            return all(n.finished for n in workers) or any(n.exit_code for n in workers)
+
+        if not spin_until(executor, done, timeout, BATCH_S):
+            raise RunError(f"the run did not finish within {timeout} s of wall time")
+        result.wall_time_s = time.perf_counter() - start
+        spin_until(executor, lambda: _expected_ends(plan) <= set(result.ends), 5.0)
+        failed = {role: n.exit_code for role, n in nodes.items() if getattr(n, "exit_code", 0)}
+        if failed:
+            raise RunError(f"node(s) failed: {failed} (see the log above)")
+        if "analyzer" in nodes:
+            result.analyzer_summary = nodes["analyzer"].summary()
+    except KeyboardInterrupt:
+        result.interrupted = True
+    finally:
+        for role, node in reversed(nodes.items()):
+            if role != "monitor":
+                node.close()
+            executor.remove_node(node)
+            node.destroy_node()
+        if owned:
+            executor.shutdown(timeout_sec=1.0)
+            rclpy.shutdown(context=context)
+    return result
+
+
+# --- one process per node -----------------------------------------------------------------
+def node_command(role: str, params_file: Path) -> list[str]:
+    """``python -m <package> --ros-args --params-file FILE`` with this interpreter."""
+    package = NODE_CLASSES[role][0]
+    return [
+        sys.executable, "-m", package,
+        "--ros-args", "--params-file", str(params_file), "--log-level", "warn",
+    ]  # fmt: skip
+
+
+def _stop_processes(children: dict[str, subprocess.Popen]) -> list[str]:
+    """SIGTERM every live child, SIGKILL what is still alive after the grace time."""
+    for child in children.values():
+        if child.poll() is None:
+            child.terminate()
+    killed = []
+    deadline = time.monotonic() + TERMINATE_GRACE_S
+    for role, child in children.items():
+        try:
+            child.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+            killed.append(role)
+    return killed
+
+
+def run_processes(
+    plan: RunPlan,
+    *,
+    timeout: float = 600.0,
+    progress: Progress | None = None,
+    domain_id: int | None = None,
+) -> RunResult:
+    """Every node as its own process; the run monitor in this one."""
+    import rclpy
+
+    from vines_msgs_py.ros_env import (
+        apply_ros_environment,
+        clean_dead_shared_memory,
+        make_executor,
+        raise_keyboard_interrupt_on_sigterm,
+        spin_until,
+    )
+
+    raise_keyboard_interrupt_on_sigterm()
+    domain_id = domain_id or pick_domain_id()
+    apply_ros_environment(domain_id)
+    params_file = plan.write_params_file(plan.scene_path.with_name("params.yaml"))
+    result = RunResult()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain_id)
+    executor = make_executor(context, "events")
+    with_analyzer = "analyzer" in plan.nodes
+    monitor = make_monitor(context, result, progress, "pll" not in plan.nodes, with_analyzer)
+    executor.add_node(monitor)
+    children: dict[str, subprocess.Popen] = {}
+    killed: list[str] = []
+    try:
+        env = ros_environment(domain_id)
+        for role in START_ORDER:
+            if role in plan.nodes:
+                children[role] = subprocess.Popen(
+                    node_command(role, params_file),
+                    env=env,
+                    stdin=subprocess.DEVNULL,
+                    process_group=0,  # Ctrl-C reaches this process only; it stops the others
+                )
+        start = time.perf_counter()
+        deadline, grace_deadline = time.monotonic() + timeout, math.inf
+        while True:
+            spin_until(executor, lambda: False, 0.05, batch=0.05)
+            codes = {role: child.poll() for role, child in children.items()}
+            failed = {role: code for role, code in codes.items() if code not in (None, 0)}
+            if failed:
+                raise RunError(f"node process(es) failed: {failed} (see the log above)")
+            if all(code == 0 for code in codes.values()):
+                break
+            if codes["plant"] == 0 and grace_deadline == math.inf:
+                grace_deadline = time.monotonic() + SHUTDOWN_GRACE_S
+            if time.monotonic() > min(deadline, grace_deadline):
+                raise RunError(
+                    "the run did not finish in time: "
+                    f"{[r for r, c in children.items() if c.poll() is None]} still running"
+                )
+        result.wall_time_s = time.perf_counter() - start
+        spin_until(executor, lambda: _expected_ends(plan) <= set(result.ends), 5.0)
+        if with_analyzer:
+            spin_until(executor, lambda: result.analyzer_summary is not None, 5.0)
+    except KeyboardInterrupt:
+        result.interrupted = True
+    finally:
+        killed = _stop_processes(children)
+        executor.remove_node(monitor)
+        monitor.destroy_node()
+        executor.shutdown(timeout_sec=1.0)
+        rclpy.shutdown(context=context)
+        if killed:  # a SIGKILLed process leaves its shared memory behind
+            clean_dead_shared_memory()
+    return result
+
+
+# --- the subcommand ----------------------------------------------------------------------
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a scene over ROS 2 (default: the paper's experiment, lock-step)",
+        description=__doc__.split("\n\n")[0],
+    )
+    parser.add_argument(
+        "scene", nargs="?", help="scene file or shipped scene name (default: paper_experiment)"
+    )
+    parser.add_argument("--mode", choices=MODES, default="lockstep")
+    parser.add_argument(
+        "--real-time-factor", type=float, default=1.0, metavar="X",
+        help="realtime mode: plant time per wall time (sim time when not 1)",
+    )  # fmt: skip
+    parser.add_argument("--record", metavar="DIR", help="record an MCAP bag into DIR")
+    parser.add_argument("--processes", action="store_true", help="one process per node")
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key"
+    )
+    parser.add_argument("--executor", choices=("events", "single"), default="events")
+    parser.add_argument("--watchdog-timeout", type=float, metavar="S")
+    parser.add_argument("--timeout", type=float, default=600.0, metavar="S", help="wall limit")
+    parser.add_argument(
+        "--domain-id", type=int, metavar="N",
+        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random one in 1-101)",
+    )  # fmt: skip
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(func=run_command)
+
+
+def plan_for_scene(scene, scene_path: Path, args) -> RunPlan:
+    nodes = ["plant"]
+    if scene.pll is not None:
+        nodes.append("pll")
+    if args.record:
+        nodes.append("analyzer")
+    if args.record and Path(args.record).exists():
+        raise RunError(f"--record {args.record}: exists already (the bag directory must be new)")
+    if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0.0):
+        raise RunError(f"--real-time-factor must be > 0, got {args.real_time_factor}")
+    return RunPlan(
+        scene_path=scene_path,
+        mode=args.mode,
+        real_time_factor=args.real_time_factor,
+        nodes=tuple(nodes),
+        record_dir=Path(args.record).resolve() if args.record else None,
+        watchdog_timeout=args.watchdog_timeout,
+    )
+
+
+def write_resolved_scene(scene, directory: Path) -> Path:
+    """The scene with every override applied, as the YAML all nodes read."""
+    import yaml
+
+    path = directory / "scene.yaml"
+    path.write_text(yaml.safe_dump(scene.as_mapping(), sort_keys=False))
+    return path
+
+
+def print_summary(summary: dict, stream=sys.stdout) -> None:
+    def seconds(value):
+        return "-" if value is None else f"{value:.6f} s"
+
+    if summary["interrupted"]:
+        print("vines run: interrupted, all nodes stopped", file=stream)
+    if summary["cannot_lock"]:
+        print(f"PLL cannot lock: {summary['cannot_lock_reason'] or 'see the events'}", file=stream)
+    elif summary["lock_time"] is not None:
+        print(
+            f"PLL locked at t = {seconds(summary['lock_time'])} "
+            f"(sigma_c = {summary['sigma_c_at_lock']:.4f}), "
+            f"released at t = {seconds(summary['release_time'])}",
+            file=stream,
+        )
+    if summary["watchdog"]:
+        watchdog = summary["watchdog"]
+        print(f"watchdog: excitation off at t = {seconds(watchdog['switch_off'])}", file=stream)
+    if summary["late_ticks"]:
+        late = summary["late_ticks"]
+        print(
+            f"late ticks: {int(late['count'])} of {int(late['ticks'])} "
+            f"(lateness p99 {late['lateness_p99'] * 1e3:.3f} ms)",
+            file=stream,
+        )
+    if summary["analyzer"]:
+        print_analyzer_summary(summary["analyzer"], stream)
+    rtf = summary["real_time_factor"]
+    if not math.isfinite(summary["sim_time_s"]):  # interrupted before the plant's end
+        print(f"{summary['impacts']} impacts", file=stream)
+        return
+    print(
+        f"{summary['impacts']} impacts; {summary['sim_time_s']:.3f} s simulated in "
+        f"{summary['wall_time_s']:.3f} s"
+        + (f" ({rtf:.1f}x real time)" if rtf else "")
+        + f"; {summary['total_wall_time_s']:.2f} s with start-up",
+        file=stream,
+    )
+
+
+def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
+    """The recording (bag, gaps) and the live backbone points of the analyzer node."""
+    if "messages" in analyzer:  # in-process: the recorder's own counts
+        received = sum(c["received"] for c in analyzer["messages"].values())
+        gaps = analyzer.get("gaps") or []
+        print(
+            f"recorded {received} messages into {analyzer.get('bag')}"
+            + (f"; GAPS: {gaps}" if gaps else " (no gap)"),
+            file=stream,
+        )
+    backbone = analyzer.get("backbone") or {}
+    if "error" in backbone:
+        print(f"backbone: {backbone['error']}", file=stream)
+        return
+    points = backbone.get("points", [])
+    print(f"backbone from the free decay: {len(points)} points", file=stream)
+    print(f"  {'t [s]':>10} {'C2':>9} {'sigma':>9} {'sigma (66)':>10}  regime", file=stream)
+    for p in points:
+        theory = p.get("sigma_theory")
+        theory_text = f"{theory:10.4f}" if theory is not None else f"{'-':>10}"
+        print(
+            f"  {p['t']:10.4f} {p['C2']:9.4f} {p['sigma']:9.4f} {theory_text}  {p['regime']}",
+            file=stream,
+        )
+    if backbone.get("sigma_residual_median") is not None:
+        print(
+            f"  sigma residual against (66): median {backbone['sigma_residual_median']:.4f}, "
+            f"max {backbone['sigma_residual_max']:.4f}",
+            file=stream,
+        )
+
+
+def run_command(args) -> int:
+    from vines_rig_sim.cli import DEFAULT_SCENE
+    from vines_rig_sim.scene import load_scene
+
+    scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
+    domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None
+    if domain_id is not None and not 0 < domain_id <= 232:
+        raise RunError(f"the ROS domain id must lie in 1-232, got {domain_id}")
+    directory = Path(tempfile.mkdtemp(prefix="vines-run-"))
+    progress = Progress()
+    try:
+        plan = plan_for_scene(scene, write_resolved_scene(scene, directory), args)
+        if args.processes:
+            result = run_processes(
+                plan, timeout=args.timeout, progress=progress, domain_id=domain_id
+            )
+        else:
+            result = run_in_process(
+                plan,
+                executor_kind=args.executor,
+                timeout=args.timeout,
+                progress=progress,
+                domain_id=domain_id,
+            )
+    finally:
+        progress.close()
+        shutil.rmtree(directory, ignore_errors=True)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, allow_nan=True))
+    else:
+        print_summary(summary)
+    return 0

@@ -1,0 +1,366 @@
+"""Every vines topic: name, message type, QoS, field layout, encode and decode.
+
+This is the only module that indexes message arrays. Types are standard common_interfaces
+messages (no build step); SI units everywhere (REP-103). Times that matter travel as
+float64 seconds inside the payload; a header stamp (integer ns) only where a tool expects
+one, and then control instants are recovered exactly with :func:`snap_to_grid`.
+
+Message classes are imported lazily, so the decode functions also work on the message
+objects of a bag reader (rosbags) without importing rclpy: they only read attributes.
+See docs/interfaces.md for the contract in prose.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import importlib
+import json
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+JOINT_NAMES = ("primary", "particle")
+SHAKER = "shaker"
+NS_PER_S = 1_000_000_000
+
+
+@functools.cache
+def message_class(type_name: str) -> type:
+    """The rclpy message class of ``"pkg/msg/Name"`` (imported on first use, then cached)."""
+    package, _, message = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), message)
+
+
+@dataclass(frozen=True)
+class Topic:
+    """A topic's name, its ROS type name and its QoS (reliable unless stated)."""
+
+    name: str
+    type_name: str  # e.g. "sensor_msgs/msg/JointState"
+    depth: int
+    transient_local: bool = False
+
+    def msg_class(self) -> type:
+        return message_class(self.type_name)
+
+    def qos(self):
+        """The rclpy QoS profile (reliable, keep-last ``depth``)."""
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        return QoSProfile(
+            history=HistoryPolicy.KEEP_LAST,
+            depth=self.depth,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=(
+                DurabilityPolicy.TRANSIENT_LOCAL
+                if self.transient_local
+                else DurabilityPolicy.VOLATILE
+            ),
+        )
+
+
+STATE = Topic("/vines/plant/state", "sensor_msgs/msg/JointState", depth=1000)
+"""Output samples at ``output.sample_rate`` (for recording and analysis)."""
+MEASUREMENT = Topic("/vines/plant/measurement", "sensor_msgs/msg/JointState", depth=100)
+"""The state at every control instant t_n: the controller's input and the lock-step token."""
+COMMAND = Topic("/vines/excitation/command", "std_msgs/msg/Float64MultiArray", depth=100)
+"""Excitation segments; in lock-step exactly one message answers each measurement."""
+PLANT_EVENTS = Topic("/vines/plant/events", "std_msgs/msg/Float64MultiArray", depth=1000)
+PLL_EVENTS = Topic("/vines/pll/events", "std_msgs/msg/Float64MultiArray", depth=1000)
+PLL_LOOP = Topic("/vines/pll/loop", "std_msgs/msg/Float64MultiArray", depth=1000)
+"""The PLL's state at every control step (numeric, for plots and the analyzer)."""
+PLL_STATUS = Topic("/vines/pll/status", "diagnostic_msgs/msg/DiagnosticArray", depth=10)
+DESCRIPTION = Topic("/vines/rig/description", "std_msgs/msg/String", depth=1, transient_local=True)
+CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=100)
+
+ALL_TOPICS = (
+    STATE,
+    MEASUREMENT,
+    COMMAND,
+    PLANT_EVENTS,
+    PLL_EVENTS,
+    PLL_LOOP,
+    PLL_STATUS,
+    DESCRIPTION,
+    CLOCK,
+)
+"""What a recorder subscribes to (``/clock`` only carries data in sim time)."""
+
+END_EVENT = "end"
+"""Last event of a publishing node: its fields are ``published.<topic>`` message counts."""
+
+
+# --- time ---------------------------------------------------------------------------
+def stamp_fields(t: float) -> tuple[int, int]:
+    """float64 seconds -> (sec, nanosec) of a builtin Time, rounded to the nearest ns."""
+    total_ns = round(t * NS_PER_S)
+    return total_ns // NS_PER_S, total_ns % NS_PER_S
+
+
+def stamp_seconds(stamp: Any) -> float:
+    """A builtin Time (``sec``, ``nanosec``) -> float seconds (ns resolution)."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def stamp_nanoseconds(stamp: Any) -> int:
+    return stamp.sec * NS_PER_S + stamp.nanosec
+
+
+def snap_to_grid(stamp: Any, t0: float, period: float) -> tuple[int, float]:
+    """(n, t_n) of the grid instant ``t_n = t0 + n * period`` this ns stamp stands for.
+
+    ``t_n`` is computed with exactly the closed-loop contract's expression, so both sides
+    of a topic agree on it bit for bit. Raises ValueError if the stamp is more than 1 ns
+    off the grid (then it was not produced on this grid).
+    """
+    n = round((stamp_nanoseconds(stamp) * 1e-9 - t0) / period)
+    t_n = t0 + n * period
+    if abs(stamp_nanoseconds(stamp) - round(t_n * NS_PER_S)) > 1:
+        raise ValueError(
+            f"stamp {stamp_seconds(stamp):.9f} s is not on the grid t0={t0} + n*{period}"
+        )
+    return n, t_n
+
+
+def _set_stamp(header: Any, t: float) -> None:
+    header.stamp.sec, header.stamp.nanosec = stamp_fields(t)
+
+
+# --- plant state: sensor_msgs/JointState ------------------------------------------
+class JointSample(NamedTuple):
+    """One state sample in SI: time [s] (ns resolution), positions [m], velocities [m/s],
+    and the force k e + c e' the base applies to the primary [N]."""
+
+    t: float
+    q1: float
+    q1_dot: float
+    q2: float
+    q2_dot: float
+    base_force: float
+
+
+def encode_state(sample: JointSample, msg: Any = None) -> Any:
+    """JointState: names [primary, particle], position [q1, q2], velocity [q1', q2'],
+    effort [k e + c e', 0]; stamp = sample time. All three arrays have length 2 (rclpy pads
+    after an empty float64[] and rosbags then rejects the message)."""
+    msg = msg if msg is not None else STATE.msg_class()()
+    _set_stamp(msg.header, sample.t)
+    msg.name = list(JOINT_NAMES)
+    msg.position = [float(sample.q1), float(sample.q2)]
+    msg.velocity = [float(sample.q1_dot), float(sample.q2_dot)]
+    msg.effort = [float(sample.base_force), 0.0]
+    return msg
+
+
+def decode_state(msg: Any) -> JointSample:
+    if list(msg.name) != list(JOINT_NAMES):
+        raise ValueError(f"state message must name joints {JOINT_NAMES}, got {list(msg.name)}")
+    return JointSample(
+        t=stamp_seconds(msg.header.stamp),
+        q1=float(msg.position[0]),
+        q1_dot=float(msg.velocity[0]),
+        q2=float(msg.position[1]),
+        q2_dot=float(msg.velocity[1]),
+        base_force=float(msg.effort[0]),
+    )
+
+
+# --- labelled float64 records: std_msgs/Float64MultiArray --------------------------
+# A record is a 1 x n matrix: dim[0].label = the record kind (event type), dim[1].label =
+# the n field names joined by ",". Values are exact float64 (times included).
+class Record(NamedTuple):
+    kind: str
+    fields: dict[str, float]
+
+
+def flatten_fields(values: Any, prefix: str = "") -> dict[str, float]:
+    """Numeric leaves of a dataclass instance or a nested mapping as dotted names
+    (``state.q1``); strings and None are skipped. No deep copy (unlike ``asdict``)."""
+    if dataclasses.is_dataclass(values):
+        items = ((f.name, getattr(values, f.name)) for f in dataclasses.fields(values))
+    else:
+        items = values.items()
+    flat: dict[str, float] = {}
+    for key, value in items:
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping) or dataclasses.is_dataclass(value):
+            flat.update(flatten_fields(value, prefix=f"{name}."))
+        elif isinstance(value, bool | int | float):
+            flat[name] = float(value)
+    return flat
+
+
+def encode_record(kind: str, fields: Mapping[str, float], msg: Any = None) -> Any:
+    names = list(fields)
+    if not names:
+        raise ValueError(f"record {kind!r} needs at least one field (an empty float64[] is padded)")
+    if any("," in name for name in names) or "," in kind:
+        raise ValueError(f"record names must not contain ',': {kind!r} {names}")
+    dimension = message_class("std_msgs/msg/MultiArrayDimension")
+    msg = msg if msg is not None else PLANT_EVENTS.msg_class()()
+    msg.layout.dim = [
+        dimension(label=kind, size=1, stride=len(names)),
+        dimension(label=",".join(names), size=len(names), stride=1),
+    ]
+    msg.layout.data_offset = 0
+    msg.data = [float(fields[name]) for name in names]
+    return msg
+
+
+def decode_record(msg: Any) -> Record:
+    dims = msg.layout.dim
+    if len(dims) != 2 or dims[0].size != 1:
+        raise ValueError("not a vines record (expected a 1 x n labelled Float64MultiArray)")
+    names = dims[1].label.split(",") if dims[1].label else []
+    values = [float(x) for x in msg.data]
+    if len(names) != len(values):
+        raise ValueError(f"record {dims[0].label!r}: {len(names)} names, {len(values)} values")
+    return Record(dims[0].label, dict(zip(names, values, strict=True)))
+
+
+_END_LABEL = len(END_EVENT + "\0").to_bytes(4, "little") + (END_EVENT + "\0").encode()
+
+
+def is_end_record(serialized: bytes) -> bool:
+    """Whether rclpy's serialized bytes of a labelled record are an ``end`` record, without
+    deserializing: CDR (little endian) header 4 bytes, the dim count 4, then dim[0].label."""
+    return serialized[:2] == b"\x00\x01" and serialized[8 : 8 + len(_END_LABEL)] == _END_LABEL
+
+
+def end_fields(published: Mapping[str, int]) -> dict[str, float]:
+    """Fields of an ``end`` event from per-topic published message counts."""
+    return {f"published.{topic}": float(count) for topic, count in published.items()}
+
+
+def published_counts(end_record: Record) -> dict[str, int]:
+    prefix = "published."
+    return {
+        name[len(prefix) :]: int(value)
+        for name, value in end_record.fields.items()
+        if name.startswith(prefix)
+    }
+
+
+# --- excitation command: Float64MultiArray, t_control + k x 4 ----------------------
+SEGMENT_FIELDS = ("t_start", "amplitude", "phase", "omega")
+
+
+class SegmentRecord(NamedTuple):
+    """e(t) = amplitude sin(phase + omega (t - t_start)) from t_start [s] on; m, rad, rad/s."""
+
+    t_start: float
+    amplitude: float
+    phase: float
+    omega: float
+
+
+DRIVE_STATES = ("driving", "released", "cannot_lock")
+"""The controller's verdict after a step: still driving (or waiting for the release zero
+crossing), released into free decay, or given up (excitation off, the run ends)."""
+
+
+class Command(NamedTuple):
+    """The answer to the measurement at ``t_control`` [s]: segments to apply (maybe none)."""
+
+    t_control: float
+    drive_state: str
+    segments: list[SegmentRecord]
+
+
+def encode_command(
+    t_control: float, segments: Iterable[Any], drive_state: str = "driving", msg: Any = None
+) -> Any:
+    """``data = [t_control, drive_state index, rows...]`` (``layout.data_offset = 2``), one row
+    of (t_start, amplitude, phase, omega) per segment. The leading elements name the
+    measurement being answered and the controller's verdict (:data:`DRIVE_STATES`), and keep
+    ``data`` non-empty (rclpy pads after an empty float64[]).
+
+    ``segments`` are any objects with those attributes (e.g. ExcitationSegment)."""
+    dimension = message_class("std_msgs/msg/MultiArrayDimension")
+    if drive_state not in DRIVE_STATES:
+        raise ValueError(f"drive_state must be one of {DRIVE_STATES}, got {drive_state!r}")
+    rows = [[float(getattr(seg, name)) for name in SEGMENT_FIELDS] for seg in segments]
+    msg = msg if msg is not None else COMMAND.msg_class()()
+    msg.layout.dim = [
+        dimension(label="segment", size=len(rows), stride=4 * len(rows)),
+        dimension(label=",".join(SEGMENT_FIELDS), size=4, stride=4),
+    ]
+    msg.layout.data_offset = 2
+    head = [float(t_control), float(DRIVE_STATES.index(drive_state))]
+    msg.data = head + [value for row in rows for value in row]
+    return msg
+
+
+def decode_command(msg: Any) -> Command:
+    dims = msg.layout.dim
+    if len(dims) != 2 or dims[1].label != ",".join(SEGMENT_FIELDS) or msg.layout.data_offset != 2:
+        raise ValueError(f"not an excitation command (columns must be {SEGMENT_FIELDS})")
+    data = [float(x) for x in msg.data]
+    if len(data) != 2 + 4 * dims[0].size:
+        raise ValueError(f"command has {len(data)} values for {dims[0].size} segments")
+    rows = [SegmentRecord(*data[i : i + 4]) for i in range(2, len(data), 4)]
+    return Command(data[0], DRIVE_STATES[int(data[1])], rows)
+
+
+# --- PLL status: diagnostic_msgs/DiagnosticArray -----------------------------------
+STATUS_NAME = "vines_pll"
+
+
+class Status(NamedTuple):
+    phase: str
+    values: dict[str, float]
+    reason: str
+
+
+def encode_status(
+    t: float, phase: str, values: Mapping[str, float], level: int = 0, reason: str = ""
+) -> Any:
+    """One DiagnosticStatus named ``vines_pll``: message = phase (e.g. locking, locked,
+    released, cannot_lock), values = ``t`` and each number as repr() (exact round trip),
+    plus ``reason`` (text) when given; level 0 OK, 1 WARN, 2 ERROR."""
+    status_class = message_class("diagnostic_msgs/msg/DiagnosticStatus")
+    key_value = message_class("diagnostic_msgs/msg/KeyValue")
+    msg = PLL_STATUS.msg_class()()
+    _set_stamp(msg.header, t)
+    status = status_class(level=bytes([level]), name=STATUS_NAME, message=phase)
+    status.hardware_id = "vines_pll_node"
+    numbers = {"t": t, **values}
+    status.values = [key_value(key=key, value=repr(float(value))) for key, value in numbers.items()]
+    if reason:
+        status.values.append(key_value(key="reason", value=reason))
+    msg.status = [status]
+    return msg
+
+
+def decode_status(msg: Any) -> Status:
+    """The ``vines_pll`` status in a DiagnosticArray."""
+    for status in msg.status:
+        if status.name == STATUS_NAME:
+            values = {kv.key: kv.value for kv in status.values}
+            reason = values.pop("reason", "")
+            return Status(status.message, {k: float(v) for k, v in values.items()}, reason)
+    raise ValueError(f"no {STATUS_NAME!r} status in the diagnostic array")
+
+
+# --- description: std_msgs/String with JSON, transient-local -----------------------
+def encode_description(description: Mapping[str, Any]) -> Any:
+    """JSON text (floats round-trip exactly): at least ``rig`` (SI parameters) and
+    ``scene`` (the resolved scene mapping), plus the run's mode and rates."""
+    for key in ("rig", "scene"):
+        if key not in description:
+            raise ValueError(f"description needs {key!r}")
+    msg = DESCRIPTION.msg_class()()
+    msg.data = json.dumps(description, sort_keys=True, allow_nan=False)
+    return msg
+
+
+def decode_description(msg: Any) -> dict[str, Any]:
+    return json.loads(msg.data)
+
+
+# --- /clock: rosgraph_msgs/Clock ---------------------------------------------------
+def encode_clock(t: float, msg: Any = None) -> Any:
+    msg = msg if msg is not None else CLOCK.msg_class()()
+    msg.clock.sec, msg.clock.nanosec = stamp_fields(t)
+    return msg

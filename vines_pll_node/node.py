@@ -1,0 +1,148 @@
+"""``vines-pll``: the PLL core (:class:`vines_pll_node.pll.PhaseLockedLoop`) as a ROS 2 node.
+
+Subscribes to the plant's measurement at every control instant, steps the PLL with it and
+answers with exactly one excitation command; publishes the PLL's events, its per-step loop
+record (only when subscribed) and a 10 Hz diagnostic status. Topics and encodings:
+:mod:`vines_msgs_py.topics` and docs/interfaces.md.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+
+from vines_msgs_py import topics
+from vines_msgs_py.errors import VinesError
+from vines_msgs_py.ros_env import (
+    CountingPublisher,
+    StartupGate,
+    declare_common_parameters,
+    publish_end,
+    run_node_process,
+    wait_for_parameter,
+)
+from vines_rig_sim.events import PlantState
+
+NODE_NAME = "vines_pll"
+STATUS_RATE = 10.0
+"""Diagnostic status messages per second of (sim) time."""
+STATUS_LEVEL = {"cannot_lock": 2}
+
+
+def drive_state(phase: str) -> str:
+    """The command's verdict (topics.DRIVE_STATES) for a PhaseLockedLoop phase."""
+    return phase if phase in ("released", "cannot_lock") else "driving"
+
+
+class PLLNodeError(VinesError):
+    """The scene gives the PLL node nothing to control."""
+
+
+class PLLNode(Node):
+    """Thin shell: measurement (t_n, state) -> ``PhaseLockedLoop.step`` -> command."""
+
+    NODE_NAME = NODE_NAME
+
+    def __init__(self, parameter_overrides=None, *, context=None) -> None:
+        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
+        from vines_pll_node.loop import pll_for_scene
+        from vines_rig_sim.scene import load_scene
+
+        declare_common_parameters(self)
+        scene = load_scene(self.get_parameter("scene").value)
+        if scene.pll is None:
+            raise PLLNodeError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
+        self.pll = pll_for_scene(scene)
+        self.finished = False
+        self.exit_code = 0
+        self._status_every = max(1, round(scene.pll.control_rate / STATUS_RATE))
+        self._events_sent = 0
+        self._events_sent_this_step = False
+        self._steps = 0
+        self.command = CountingPublisher(self, topics.COMMAND)
+        self.events = CountingPublisher(self, topics.PLL_EVENTS)
+        self.loop_record = CountingPublisher(self, topics.PLL_LOOP)
+        self.status = CountingPublisher(self, topics.PLL_STATUS)
+        self._outputs = [self.command, self.events, self.loop_record, self.status]
+        self._gate = StartupGate(
+            self._outputs,
+            wait_for_parameter(self),
+            self.get_parameter("startup_timeout").value,
+        )
+        # raw: the plant's events (one per control step) are not decoded, only the end is
+        self.create_subscription(
+            topics.PLANT_EVENTS.msg_class(),
+            topics.PLANT_EVENTS.name,
+            self._on_plant_event,
+            topics.PLANT_EVENTS.qos(),
+            raw=True,
+        )
+        self._measurement_sub = None
+        # a wall-clock timer: in sim time /clock only starts once the plant has started
+        self._gate_timer = self.create_timer(
+            0.01, self._try_open_gate, clock=Clock(clock_type=ClockType.STEADY_TIME)
+        )
+
+    # --- start-up: subscribe to the measurement only once our own outputs are matched ---
+    def _try_open_gate(self) -> None:
+        if self._gate.is_open():
+            self._gate_timer.cancel()
+            self.destroy_timer(self._gate_timer)
+            self._measurement_sub = self.create_subscription(
+                topics.MEASUREMENT.msg_class(),
+                topics.MEASUREMENT.name,
+                self._on_measurement,
+                topics.MEASUREMENT.qos(),
+            )
+
+    # --- one control step per measurement ---
+    def _on_measurement(self, msg) -> None:
+        sample = topics.decode_state(msg)
+        n, t_n = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
+        state = PlantState(sample.q1, sample.q1_dot, sample.q2, sample.q2_dot)
+        segments = self.pll.step(n, state)
+        self.command.publish(topics.encode_command(t_n, segments, drive_state(self.pll.phase)))
+        self._publish_new_events()
+        status = self.pll.status()
+        if self.loop_record.wanted:
+            self.loop_record.publish(
+                topics.encode_record("pll_step", topics.flatten_fields(status))
+            )
+        if self._steps % self._status_every == 0 or self._events_sent_this_step:
+            self._publish_status(status)
+        self._steps += 1
+
+    def _publish_new_events(self) -> None:
+        new = self.pll.events[self._events_sent :]
+        self._events_sent_this_step = bool(new)
+        for event in new:
+            self.events.publish(topics.encode_record(event.type, topics.flatten_fields(event)))
+        self._events_sent = len(self.pll.events)
+
+    def _publish_status(self, status) -> None:
+        values = topics.flatten_fields(status)
+        values.pop("t")
+        reason = next((e.reason for e in reversed(self.pll.events) if e.reason), "")
+        level = STATUS_LEVEL.get(status.phase, 0)
+        self.status.publish(topics.encode_status(status.t, status.phase, values, level, reason))
+
+    # --- end of run: answer the plant's end with ours ---
+    def _on_plant_event(self, serialized: bytes) -> None:
+        if self.finished or not topics.is_end_record(serialized):
+            return
+        self._publish_status(self.pll.status())
+        publish_end(self.events, self._outputs, self.pll.t)
+        self.finished = True
+
+    def close(self) -> None:
+        """Nothing to flush: every message is published as it is computed."""
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_node_process(PLLNode, argv)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
