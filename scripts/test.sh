@@ -10,9 +10,14 @@ export ROS_DOMAIN_ID=$(( (RANDOM % 90) + 1 ))
 export MPLBACKEND=Agg
 export PYTHONFAULTHANDLER=1
 
-"$VENV/bin/fastdds" shm clean >/dev/null 2>&1 || true
+clean_shm() {
+  "$VENV/bin/python" -c "from vines_msgs_py.ros_env import clean_dead_shared_memory as c; c()"
+}
+clean_shm
 "$VENV/bin/ruff" check . || exit 1
 timeout --signal=TERM --kill-after=30 900 "$VENV/bin/python" -m pytest -p no:cacheprovider "$@"
 rc=$?
-"$VENV/bin/fastdds" shm clean >/dev/null 2>&1 || true
+clean_shm
+left=$(ls /dev/shm | grep -c '^fastrtps_' || true)
+[ "$left" = 0 ] || echo "warning: $left Fast DDS files still in /dev/shm (live processes?)" >&2
 exit $rc

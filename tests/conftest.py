@@ -18,7 +18,12 @@ from pathlib import Path
 
 import pytest
 
-from vines_msgs_py.ros_env import apply_ros_environment, pick_domain_id, spin_until
+from vines_msgs_py.ros_env import (
+    apply_ros_environment,
+    orphan_shm_ports,
+    pick_domain_id,
+    spin_until,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 SHM = Path("/dev/shm")
@@ -27,6 +32,13 @@ apply_ros_environment()
 os.environ.setdefault("PYTHONFAULTHANDLER", "1")
 ROS_TEST_TIMEOUT_S = 120
 """Hard limit of a ``ros`` test: a native deadlock ends the run with stack dumps, never hangs."""
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    """Leave nothing in /dev/shm, whatever the tests killed."""
+    from vines_msgs_py.ros_env import clean_dead_shared_memory
+
+    clean_dead_shared_memory()
 
 
 def pytest_collection_modifyitems(items) -> None:
@@ -85,11 +97,12 @@ def ros(request):
 
 
 def zombie_shm_segments() -> set[str]:
-    """Fast DDS shared-memory files whose owner is dead (their ``_el`` lock is free).
+    """Fast DDS shared-memory files whose owner is dead (their ``_el`` lock is free), plus
+    port segments that outlived every user (no ``_el`` file, mapped by no live process).
 
-    This is the test ``fastdds shm clean`` applies; a live owner holds the lock.
+    The first is the test ``fastdds shm clean`` applies; a live owner holds the lock.
     """
-    zombies = set()
+    zombies = orphan_shm_ports()
     for lock_file in SHM.glob("fastrtps_*_el"):
         try:
             fd = os.open(lock_file, os.O_RDONLY)

@@ -20,6 +20,7 @@ from vines_decay_analyzer.bagio import (
 from vines_decay_analyzer.recorder import DEFAULT_FLUSH_PERIOD
 from vines_decay_analyzer.salvage import salvage_bag
 from vines_msgs_py import topics
+from vines_msgs_py.ros_env import clean_dead_shared_memory
 
 pytestmark = [pytest.mark.ros]
 
@@ -127,7 +128,7 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
         publisher.publish_for(2.0)
     finally:
         assert stop(proc, signal.SIGKILL) == -signal.SIGKILL
-        subprocess.run([f"{sys.prefix}/bin/fastdds", "shm", "clean"], capture_output=True)
+        clean_dead_shared_memory()  # the SIGKILLed analyzer left its segments
     with pytest.raises(BrokenBagError, match="vines bag salvage"):
         open_bag(bag)
     report = salvage_bag(bag, tmp_path / "salvaged")

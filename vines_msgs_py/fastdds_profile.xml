@@ -1,24 +1,15 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Default Fast DDS profile of every vines process.
-     - Transport: UDPv4 on the loopback interface only. Nothing leaves the machine, and no
-       shared-memory segments are created, so even a SIGKILLed node leaves nothing in
-       /dev/shm (measured: lock-step runs as fast as with the built-in SHM transport).
+     - Transports are left to rmw_fastrtps: with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST it
+       replaces any transport given here by UDPv4 on 127.0.0.1 plus shared memory (measured:
+       a UDP-only descriptor here still left SHM ports in /dev/shm).
      - Discovery: a 200 ms lease announcement, so that a dropped one-shot discovery reply is
        repeated quickly (without it about a third of cross-process starts take ~2.7 s).
      - Writers: a 50 ms heartbeat, so that the final acknowledgements at shutdown do not wait
        for the default 3 s heartbeat. -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <transport_descriptors>
-    <transport_descriptor>
-      <transport_id>vines_loopback_udp</transport_id>
-      <type>UDPv4</type>
-      <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
-    </transport_descriptor>
-  </transport_descriptors>
   <participant profile_name="vines_participant" is_default_profile="true">
     <rtps>
-      <userTransports><transport_id>vines_loopback_udp</transport_id></userTransports>
-      <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
         <discovery_config>
           <leaseDuration><sec>5</sec></leaseDuration>
