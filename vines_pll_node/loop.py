@@ -99,8 +99,7 @@ def run_closed_loop(
     events: list[PlantEvent] = []
     rows: list[tuple] = []
     next_sample = 0
-    last_impact = t0
-    period = 2.0 * math.pi / rig.omega0
+    end = EndOfScene(rig, pll_config, t_limit, last_impact=t0)
     report_every = max(1, int(0.01 * duration / pll.Tc))
     n = steps = 0
     reason = "duration"
@@ -112,7 +111,7 @@ def run_closed_loop(
         next_sample = stop
         new_events = plant.pop_events()
         events.extend(new_events)
-        last_impact = next((e.t for e in reversed(new_events) if e.type == "impact"), last_impact)
+        end.observe(new_events)
         if t_n > t_limit:
             break
         driving = t_n < pll.release_time
@@ -123,17 +122,8 @@ def run_closed_loop(
             rows.append(_row(pll))
         if progress is not None and n % report_every == 0:
             progress(t_n - t0, duration)
-        if pll.phase == "cannot_lock" and t_n >= pll.release_time:
-            reason = "cannot_lock"
-            break
-        if pll.phase == "released":
-            if t_n >= pll.release_time + pll_config.decay_duration:
-                reason = "decay_duration"
-                break
-            if _inactive(rig, plant.state, pll_config, t_n - last_impact, period):
-                reason = "inactive"
-                break
-        if t_n >= t_limit:
+        reason = end.reason(t_n, pll.phase, pll.release_time, plant.state)
+        if reason:
             break
         n += 1
     if progress is not None:
@@ -189,14 +179,45 @@ def _row(pll: PhaseLockedLoop) -> tuple:
     )
 
 
-def _inactive(
-    rig: RigParameters, state: PlantState, config: PLLConfig, since_impact: float, period: float
-) -> bool:
-    """NES inactive (no impact for inactive_periods) and amplitude sqrt(v^2 + v'^2) small (93)."""
-    if since_impact < config.inactive_periods * period:
-        return False
-    v, _, v_prime, _ = rig.to_normalized_state(state.q1, state.q1_dot, state.q2, state.q2_dot)
-    return math.hypot(v, v_prime) < config.inactive_amplitude
+@dataclass
+class EndOfScene:
+    """When a closed-loop scene ends; shared by :func:`run_closed_loop` and the plant node.
+
+    ``reason(...)`` after control step n: "cannot_lock" (once the drive is off), after release
+    "decay_duration" or "inactive" (no impact for ``inactive_periods`` and the amplitude
+    sqrt(v² + v'²) of (93) below ``inactive_amplitude``), "duration" at the scene's end, and
+    "" while the scene goes on. ``drive_state`` is the PLL's phase or a command's drive state.
+    """
+
+    rig: RigParameters
+    config: PLLConfig | None  # None: no controller, the scene ends at t_limit
+    t_limit: float
+    last_impact: float
+
+    def observe(self, events: list[PlantEvent]) -> None:
+        """Note the latest impact among the plant events of the last control interval."""
+        self.last_impact = next(
+            (e.t for e in reversed(events) if e.type == "impact"), self.last_impact
+        )
+
+    def reason(self, t_n: float, drive_state: str, release_time: float, state: PlantState) -> str:
+        if drive_state == "cannot_lock" and t_n >= release_time:
+            return "cannot_lock"
+        if drive_state == "released":
+            if t_n >= release_time + self.config.decay_duration:
+                return "decay_duration"
+            if self._inactive(t_n, state):
+                return "inactive"
+        return "duration" if t_n >= self.t_limit else ""
+
+    def _inactive(self, t_n: float, state: PlantState) -> bool:
+        period = 2.0 * math.pi / self.rig.omega0
+        if t_n - self.last_impact < self.config.inactive_periods * period:
+            return False
+        v, _, v_prime, _ = self.rig.to_normalized_state(
+            state.q1, state.q1_dot, state.q2, state.q2_dot
+        )
+        return math.hypot(v, v_prime) < self.config.inactive_amplitude
 
 
 def run_pll_scene(scene, out_dir: str | Path, progress: simulate.Progress | None = None) -> dict:

@@ -36,7 +36,7 @@ from vines_msgs_py.ros_env import (
     run_node_process,
     wait_for_parameter,
 )
-from vines_pll_node.loop import _inactive
+from vines_pll_node.loop import EndOfScene
 from vines_rig_sim.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
 from vines_rig_sim.simulate import sample_times
@@ -148,7 +148,7 @@ class PlantNode(Node):
         self.n = 0  # control step whose measurement is published next / was published last
         self.release_time = math.inf
         self.drive_state = topics.DRIVE_STATES[0]
-        self.last_impact = self.t0
+        self.end_rule = EndOfScene(self.rig, scene.pll, self.t_limit, last_impact=self.t0)
         self.stop_reason = ""
         self.finished = False
         self.exit_code = 0
@@ -243,9 +243,7 @@ class PlantNode(Node):
         events = self.plant.pop_events()
         if wanted:
             self._publish_samples(samples, segment_before, events)
-        for event in events:
-            if event.type == "impact":
-                self.last_impact = event.t
+        self.end_rule.observe(events)
         self._publish_events(events)
         if self.clock_pub.wanted:
             self.clock_pub.publish(topics.encode_clock(t))
@@ -310,28 +308,12 @@ class PlantNode(Node):
         self.plant.add_segment(segment)
 
     def _end_reason(self, t_n: float) -> str:
-        """Why the scene ends at control instant ``t_n`` ("" while it goes on).
-
-        The same decisions as ``vines_pll_node.loop.run_closed_loop`` after its PLL step.
-        """
-        reason = ""
-        if t_n >= self.t_limit:
-            reason = "duration"
-        elif self.drive_state == "cannot_lock" and t_n >= self.release_time:
-            reason = "cannot_lock"
-        elif self.drive_state == "released":
-            if t_n >= self.release_time + self.scene.pll.decay_duration:
-                reason = "decay_duration"
-            elif _inactive(
-                self.rig,
-                self.plant.state,
-                self.scene.pll,
-                t_n - self.last_impact,
-                2.0 * math.pi / self.rig.omega0,
-            ):
-                reason = "inactive"
-        self.stop_reason = reason
-        return reason
+        """Why the scene ends at control instant ``t_n`` ("" while it goes on), decided as in
+        ``vines_pll_node.loop.run_closed_loop``."""
+        self.stop_reason = self.end_rule.reason(
+            t_n, self.drive_state, self.release_time, self.plant.state
+        )
+        return self.stop_reason
 
     # --- real time ----------------------------------------------------------------------------
     def _start_realtime(self) -> None:
