@@ -185,9 +185,9 @@ class RunResult:
 class Progress:
     """One status line on a TTY: phase, sim time, real-time factor (5 updates/s at most)."""
 
-    def __init__(self, stream=sys.stderr) -> None:
-        self.stream = stream
-        self.enabled = stream.isatty()
+    def __init__(self, stream=None) -> None:
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled = self.stream.isatty()
         self._start: tuple[float, float] | None = None  # (wall, sim) at the first report
         self._last = 0.0
 
@@ -255,9 +255,7 @@ def make_monitor(
     if watch_clock and progress is not None and progress.enabled:
         subscriptions.append((topics.CLOCK, on_clock))
     if watch_backbone:  # the analyzer runs in its own process: its result comes by topic
-        from vines_decay_analyzer.node import BACKBONE
-
-        subscriptions.append((BACKBONE, on_backbone))
+        subscriptions.append((topics.BACKBONE, on_backbone))
     for topic, callback in subscriptions:
         node.create_subscription(topic.msg_class(), topic.name, callback, topic.qos())
     return node

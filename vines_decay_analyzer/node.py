@@ -6,7 +6,7 @@ messages they counted have arrived (or :data:`END_GRACE` s after the first ``end
 closes the bag, runs :func:`~vines_decay_analyzer.extraction.extract_backbone` on the
 recorded run, the same code path as ``vines backbone BAG``
 (:class:`~vines_decay_analyzer.bagio.RunAssembler`), and publishes the report as JSON on
-:data:`BACKBONE`. Contract: docs/interfaces.md,
+:data:`vines_msgs_py.topics.BACKBONE`. Contract: docs/interfaces.md,
 "Analyzer node contract".
 """
 
@@ -27,10 +27,6 @@ from vines_msgs_py.errors import VinesError
 from vines_msgs_py.ros_env import declare_common_parameters, run_node_process
 
 NODE_NAME = "vines_analyzer"
-BACKBONE = topics.Topic(
-    "/vines/analyzer/backbone", "std_msgs/msg/String", depth=1, transient_local=True
-)
-"""The live analysis result: ``BackboneReport.to_json()`` (or ``{"error": ...}``) as JSON."""
 END_TOPIC_OF_NODE = {"plant": topics.PLANT_EVENTS.name, "pll": topics.PLL_EVENTS.name}
 """Where each publishing node sends its ``end`` event."""
 END_GRACE = 5.0
@@ -67,7 +63,7 @@ class AnalyzerNode(Node):
         self._description: dict[str, Any] | None = None
         self._end_deadline: float | None = None
         self._result_pub = self.create_publisher(
-            BACKBONE.msg_class(), BACKBONE.name, BACKBONE.qos()
+            topics.BACKBONE.msg_class(), topics.BACKBONE.name, topics.BACKBONE.qos()
         )
         tapped = (*ANALYSED_TOPICS, topics.PLL_EVENTS.name)
         self.recorder = Recorder(self, record_dir, tap=self._on_message, tapped=tapped)
@@ -116,7 +112,7 @@ class AnalyzerNode(Node):
         self.destroy_timer(self._check_timer)
         self.close()
         self.result = self._analyse()
-        self._result_pub.publish(BACKBONE.msg_class()(data=_json(self.result)))
+        self._result_pub.publish(topics.BACKBONE.msg_class()(data=_json(self.result)))
         self.finished = True
 
     def _analyse(self) -> dict[str, Any]:

@@ -73,6 +73,8 @@ PLL_LOOP = Topic("/vines/pll/loop", "std_msgs/msg/Float64MultiArray", depth=1000
 PLL_STATUS = Topic("/vines/pll/status", "diagnostic_msgs/msg/DiagnosticArray", depth=10)
 DESCRIPTION = Topic("/vines/rig/description", "std_msgs/msg/String", depth=1, transient_local=True)
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=100)
+BACKBONE = Topic("/vines/analyzer/backbone", "std_msgs/msg/String", depth=1, transient_local=True)
+"""The analyzer's live result: ``BackboneReport.to_json()`` (or ``{"error": ...}``) as JSON."""
 
 ALL_TOPICS = (
     STATE,
