@@ -553,22 +553,10 @@ def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
     if "error" in backbone:
         print(f"backbone: {backbone['error']}", file=stream)
         return
-    points = backbone.get("points", [])
-    print(f"backbone from the free decay: {len(points)} points", file=stream)
-    print(f"  {'t [s]':>10} {'C2':>9} {'sigma':>9} {'sigma (66)':>10}  regime", file=stream)
-    for p in points:
-        theory = p.get("sigma_theory")
-        theory_text = f"{theory:10.4f}" if theory is not None else f"{'-':>10}"
-        print(
-            f"  {p['t']:10.4f} {p['C2']:9.4f} {p['sigma']:9.4f} {theory_text}  {p['regime']}",
-            file=stream,
-        )
-    if backbone.get("sigma_residual_median") is not None:
-        print(
-            f"  sigma residual against (66): median {backbone['sigma_residual_median']:.4f}, "
-            f"max {backbone['sigma_residual_max']:.4f}",
-            file=stream,
-        )
+    from vines_decay_analyzer.cli_backbone import format_report
+
+    print("backbone from the free decay (live analysis):", file=stream)
+    print(format_report(backbone), file=stream)
 
 
 def run_command(args) -> int:

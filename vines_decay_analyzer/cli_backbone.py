@@ -83,10 +83,17 @@ def format_report(result: dict[str, Any]) -> str:
         "",
         f"{'t [s]':>10} {'C2':>9} {'Omega':>9} {'sigma':>9} {'sigma(66)':>10}  regime",
     ]
+    inactive = [p for p in result["points"] if p["regime"] == "inactive"]
     for p in result["points"]:
+        if p["regime"] != "inactive":
+            lines.append(
+                f"{p['t']:10.4f} {p['C2']:9.4f} {p['Omega']:9.6f} {p['sigma']:9.4f} "
+                f"{_number(p['sigma_theory'], '10.4f'):>10}  {p['regime']}"
+            )
+    if inactive:
         lines.append(
-            f"{p['t']:10.4f} {p['C2']:9.4f} {p['Omega']:9.6f} {p['sigma']:9.4f} "
-            f"{_number(p['sigma_theory'], '10.4f'):>10}  {p['regime']}"
+            f"({len(inactive)} inactive points from t = {inactive[0]['t']:.4f} s on, "
+            "C2 < C2_min: not backbone, not listed; --json lists every point)"
         )
     counts = ", ".join(f"{k} {v}" for k, v in result["regime_counts"].items())
     lines += [
