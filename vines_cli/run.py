@@ -449,7 +449,11 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "scene", nargs="?", help="scene file or shipped scene name (default: paper_experiment)"
     )
-    parser.add_argument("--mode", choices=MODES, default="lockstep")
+    parser.add_argument(
+        "--mode", choices=MODES, default="lockstep",
+        help="lockstep: deterministic, as fast as possible, sim time on /clock (default); "
+        "realtime: the plant follows the wall clock",
+    )  # fmt: skip
     parser.add_argument(
         "--real-time-factor", type=float, default=1.0, metavar="X",
         help="realtime mode: plant time per wall time (sim time when not 1)",
@@ -459,9 +463,20 @@ def add_parser(subparsers) -> None:
     parser.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key"
     )
-    parser.add_argument("--executor", choices=("events", "single"), default="events")
-    parser.add_argument("--watchdog-timeout", type=float, metavar="S")
-    parser.add_argument("--timeout", type=float, default=600.0, metavar="S", help="wall limit")
+    parser.add_argument(
+        "--executor", choices=("events", "single"), default="events",
+        help="rclpy executor: EventsExecutor with finite spin timeouts (default, fastest) "
+        "or SingleThreadedExecutor",
+    )  # fmt: skip
+    parser.add_argument(
+        "--watchdog-timeout", type=float, metavar="S",
+        help="realtime mode: switch the drive off at its next zero crossing after S seconds "
+        "without a command (default: the plant node's parameter)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--timeout", type=float, default=600.0, metavar="S",
+        help="wall-clock limit of the whole run (default 600)",
+    )  # fmt: skip
     parser.add_argument(
         "--domain-id", type=int, metavar="N",
         help="ROS domain id (default: $ROS_DOMAIN_ID, else a random one in 1-101)",
