@@ -1,7 +1,9 @@
 """Work-precision of the plant against solve_ivp and Moreau-Jean (docs/benchmarks/plant.md).
 
 Error = max impact-time error and max sampled-q1 error (1 kHz) against an mpmath reference at
-40 digits (benchmarks.plant_reference), which is checked against itself at 30 digits.
+40 digits (benchmarks.plant_reference), which is checked against itself at 30 digits. Where
+/usr/bin/python3 has Debian's python3-siconos, benchmarks/plant_siconos.py adds Siconos' rows
+(one run each, in that interpreter; its JSON output is read back here).
 
     .venv/bin/python -m benchmarks.plant_work_precision \
         [--quick] [--plot docs/benchmarks/plant_work_precision.png]
@@ -11,13 +13,18 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
 from benchmarks.plant_cases import (
+    Result,
     cases,
     impact_time_error,
     run_moreau_jean,
@@ -32,6 +39,41 @@ TOLERANCES = {
     "LSODA": (1e-3, 1e-6, 1e-8, 1e-10, 1e-12),
 }
 MOREAU_JEAN_STEPS = (1e-3, 1e-4, 1e-5)
+SICONOS_PYTHON = "/usr/bin/python3"
+SICONOS_SCRIPT = Path(__file__).with_name("plant_siconos.py")
+
+
+def siconos_runs(case_list) -> dict[str, list[tuple[str, str, float, Result]]]:
+    """Per case name: (method, setting, seconds, result) of Siconos, or {} if unavailable."""
+    probe = subprocess.run([SICONOS_PYTHON, "-c", "import siconos.kernel"], capture_output=True)
+    if probe.returncode != 0:
+        print(f"Siconos not importable by {SICONOS_PYTHON}: no Siconos rows")
+        return {}
+    specs = [
+        {
+            "name": c.name,
+            **{key: getattr(c.rig, key) for key in ("M", "c", "k", "m", "b", "r")},
+            "state": list(c.state),
+            "amplitude": c.amplitude,
+            "omega": c.omega,
+            "duration": c.duration,
+            "sample_period": 1.0 / c.sample_rate,
+        }
+        for c in case_list
+    ]
+    with tempfile.TemporaryDirectory() as tmp:
+        cases_json, out_json = Path(tmp, "cases.json"), Path(tmp, "siconos.json")
+        cases_json.write_text(json.dumps(specs))
+        command = [SICONOS_PYTHON, str(SICONOS_SCRIPT), str(cases_json), str(out_json)]
+        subprocess.run(command, check=True)
+        results = json.loads(out_json.read_text())["results"]
+    runs: dict[str, list] = {}
+    for row in results:
+        result = Result(np.array(row["impact_times"]), np.array(row["q1"]))
+        runs.setdefault(row["case"], []).append(
+            (row["method"], row["setting"], row["seconds"], result)
+        )
+    return runs
 
 
 def timed(run, repeat: int):
@@ -82,7 +124,9 @@ def main(argv=None) -> int:
     parser.add_argument("--plot", metavar="PNG", help="write the work-precision plot")
     args = parser.parse_args(argv)
     rows = []
-    for case in cases(0.1 if args.quick else 1.0):
+    case_list = cases(0.1 if args.quick else 1.0)
+    siconos = siconos_runs(case_list)
+    for case in case_list:
         ref_times, ref_q1, (gap_t, gap_q) = reference_for(case)
         cond_t, cond_q = conditioning(case)
         print(
@@ -104,8 +148,8 @@ def main(argv=None) -> int:
             runs.append(
                 ("Moreau-Jean theta=1/2", f"h {h:.0e} s", lambda c=case, h=h: run_moreau_jean(c, h))
             )
-        for method, setting, run in runs:
-            seconds, result = timed(run, args.repeat)
+        timed_runs = [(method, setting, *timed(run, args.repeat)) for method, setting, run in runs]
+        for method, setting, seconds, result in timed_runs + siconos.get(case.name, []):
             dt = impact_time_error(ref_times, result.impact_times)
             dq = float(np.nanmax(np.abs(result.q1 - ref_q1)))
             rows.append((case.name, method, setting, seconds, len(result.impact_times), dt, dq))

@@ -2,13 +2,17 @@
 
 **First root of the gap.** For wall w (= +1 or -1) the gap is g_w(s) = b - w (q1 - q2)(s).
 The particle moves linearly, so g_w'' = -w q1'' and |g_w''| <= B2(s), |g_w'''| <= B3(s), the
-rigorous bounds of :meth:`LinearFlow.derivative_bound`. Conservative advancement: from a point
-with g >= 0 the lower bounds g + g' h - B2 h^2/2 and g + g' h + (g'' - B3 H/3) h^2/2 (h <= H)
+rigorous bounds of :meth:`LinearFlow.derivative_bound`; under forcing, steps up to one natural
+period use the tighter beat bound on |g_w''| of :meth:`LinearFlow.local` instead (near
+resonance the free and forced phasors turn together: about half of B2). Conservative
+advancement: from a point with g >= 0 the lower bounds g + g' h - B2 h^2/2 and
+g + g' h + (g'' - B3 H/3) h^2/2 (h <= H, H at most the Newton distance g/|g'| when closing)
 stay positive for h below their first root, so no root (grazing ones included) can be stepped
 over; a global linear lower bound (|q1| <= |Z| + |P|, particle linear) lets long contact-free
 flights pass in one step. Near a transversal root the steps converge quadratically from the
 safe side; the root is declared when g is at rounding level and closing (g' < 0), or when the
 Newton point s + g/|g'| provably lies within a quarter ulp of the root (it is then unique).
+A flight's first point s = 0 needs no evaluation (:meth:`LinearFlow.start_taylor`).
 
 **End of sticking.** While the particle rides on wall w, f(s) = w q1''(s) is proportional to the
 contact force the wall exerts (>= 0: it pushes). The same conservative advancement on f (bound
@@ -74,7 +78,8 @@ class Budget:
 
 def safe_step(g: float, g_rate: float, bound: float) -> float:
     """Largest h > 0 with g + g_rate h - bound h^2 / 2 > 0 on [0, h) (g clipped to >= 0)."""
-    g = max(g, 0.0)
+    if g < 0.0:
+        g = 0.0
     if bound <= 0.0:
         return math.inf if g_rate >= 0.0 else g / -g_rate
     root = math.sqrt(g_rate * g_rate + 2.0 * bound * g)
@@ -90,20 +95,21 @@ def certified_step(
 
     The larger of two rigorous lower bounds: g + g1 h - bound2 h^2/2 with bound2 >= |g''|,
     and, for h <= h_try, g + g1 h + (g2 - bound3 h_try/3) h^2/2 (Taylor, bound3 >= |g'''|),
-    which uses the actual curvature and so takes long steps where the gap opens slowly.
+    which uses the actual curvature and so takes long steps where the gap opens slowly. The
+    second is only worked out when it can win: a smaller curvature and room below h_try.
     """
     quadratic = safe_step(g, g1, bound2)
-    if not h_try > 0.0:
-        return quadratic
-    cubic = min(h_try, safe_step(g, g1, bound3 * h_try / 3.0 - g2))
-    return max(quadratic, cubic)
+    cubic_curvature = bound3 * h_try / 3.0 - g2
+    if quadratic < h_try and cubic_curvature < bound2:
+        return min(h_try, safe_step(g, g1, cubic_curvature))  # >= quadratic here
+    return quadratic
 
 
 def newton_is_final(g: float, g1: float, bound2: float, t: float) -> bool:
     """The root ahead is unique and s + g/|g1| locates it to a quarter ulp of t.
 
-    With |g''| <= bound2 the root lies within bound2 g^2 / (2 |g1|^3) of the Newton point, and
-    g stays monotone up to it when 4 bound2 g < g1^2.
+    With |g''| <= bound2 over the next 2 g / |g1| the root lies within bound2 g^2 / (2 |g1|^3)
+    of the Newton point, and g stays monotone up to it when 4 bound2 g < g1^2.
     """
     if g1 >= 0.0 or 4.0 * bound2 * g >= g1 * g1:
         return False
@@ -112,11 +118,21 @@ def newton_is_final(g: float, g1: float, bound2: float, t: float) -> bool:
 
 def _progress(s: float, h: float) -> float:
     """s + h, at least one ulp further (guarantees termination at rounding-level grazing)."""
-    return max(s + h, math.nextafter(s, math.inf))
+    ahead = s + h
+    return ahead if ahead > s else math.nextafter(s, math.inf)
+
+
+def _linear_clearance(offset: float, rate: float) -> float:
+    """First s >= 0 where offset + rate s may reach 0 (0 if offset <= 0)."""
+    if offset <= 0.0:
+        return 0.0
+    return math.inf if rate >= 0.0 else offset / -rate
 
 
 class GapSearch:
     """First root of g_+1 or g_-1 of a free flight, resumable over increasing limits."""
+
+    __slots__ = ("clear", "flow", "gap0", "h_try", "rel_v0", "s", "start", "t0", "u0")
 
     def __init__(
         self,
@@ -131,17 +147,14 @@ class GapSearch:
         self.flow, self.u0, self.rel_v0, self.t0 = flow, u0, rel_v0, t0
         self.s = 0.0  # cursor: no root in [0, s) for either wall
         self.h_try = 0.0
-        self.gap0 = {+1: b - u0, -1: b + u0}
-        # global linear lower bound g_w(s) >= c_w + w v2 s, from |q1(s)| <= |Z| + |P|
+        self.gap0 = {1: b - u0, -1: b + u0}
+        self.start = flow.start_taylor()
+        # global linear lower bound g_w(s) >= b - reach + w (q2_0 + v2 s), |q1(s)| <= reach
         reach = flow.displacement_bound() * (1.0 + 1e-12) + 1e-12 * b
-        self.clear = {}
-        for wall in (+1, -1):
-            c_w = b - reach + wall * q2_0
-            rate = wall * v2
-            if c_w <= 0.0:
-                self.clear[wall] = 0.0
-            else:
-                self.clear[wall] = math.inf if rate >= 0.0 else c_w / -rate
+        self.clear = {
+            1: _linear_clearance(b - reach + q2_0, v2),
+            -1: _linear_clearance(b - reach - q2_0, -v2),
+        }
 
     def start_on_wall(self, wall: int, s_clear: float) -> None:
         """The flight leaves ``wall``: its gap starts at exactly 0 (q1 - q2 recomputed from the
@@ -153,35 +166,58 @@ class GapSearch:
     def next_root(self, s_limit: float, budget: Budget) -> tuple[float, int] | None:
         """(s, wall) of the first root in [cursor, s_limit], or None (clear up to s_limit).
 
-        The wall the particle is nearer to is checked with the cubic bound too; the other one
-        (gap >= b) with the quadratic bound, enough to never step over its root.
+        The wall the particle is nearer to is checked with the cubic bound too, over a span
+        no longer than its Newton distance when closing; the other one (gap >= b) only needs
+        the quadratic bound to be certainly positive over the step.
         """
         flow, u0, rel_v0, gap0, clear = self.flow, self.u0, self.rel_v0, self.gap0, self.clear
+        t0, steps_left, span = self.t0, budget.steps_left, flow.drive.span
         s, h_try = self.s, self.h_try
         while s <= s_limit:
-            budget.step(self.t0 + s)
-            curvature, velocity_increment, acceleration, scale, bound2, bound3 = flow.local(s)
+            steps_left -= 1
+            if steps_left < 0:
+                budget.steps_left = 0
+                budget.step(t0 + s)  # raises
+            if s:
+                curvature, velocity_increment, acceleration, scale, bound2, bound3, span_bound2 = (
+                    flow.local(s)
+                )
+            else:  # the flight's initial values, no evaluation needed
+                curvature = velocity_increment = scale = 0.0
+                acceleration, _, bound2, bound3, _, span_bound2 = self.start
             du = rel_v0 * s + curvature
-            du_rate = rel_v0 + velocity_increment
             near = 1 if u0 + du > 0.0 else -1
-            g, g_far = gap0[near] - near * du, gap0[-near] + near * du
-            g1 = -near * du_rate  # the far gap changes at -g1
-            if g1 < 0.0 and (
-                g <= NOISE * (abs(gap0[near]) + scale + abs(rel_v0 * s))
-                or newton_is_final(g, g1, bound2, self.t0 + s)
-            ):
-                self.s = s
-                return s + max(g, 0.0) / -g1, near
-            step = min(
-                max(
-                    certified_step(g, g1, -near * acceleration, bound2, bound3, h_try),
-                    clear[near] - s,
-                ),
-                max(safe_step(g_far, -g1, bound2), clear[-near] - s),
-            )
+            g = gap0[near] - near * du
+            g1 = -near * (rel_v0 + velocity_increment)  # the far gap changes at -g1
+            g2 = -near * acceleration
+            if g1 < 0.0:
+                newton = g / -g1 if g > 0.0 else 0.0
+                curvature_bound = abs(g2) + 2.0 * bound3 * newton
+                reach_bound2 = span_bound2 if 2.0 * newton <= span else bound2
+                if curvature_bound > reach_bound2:
+                    curvature_bound = reach_bound2
+                if g <= NOISE * (abs(gap0[near]) + scale + abs(rel_v0 * s)) or newton_is_final(
+                    g, g1, curvature_bound, t0 + s
+                ):
+                    self.s, budget.steps_left = s, steps_left
+                    return s + newton, near
+                if not 0.0 < h_try < newton:
+                    h_try = newton
+            step = certified_step(g, g1, g2, span_bound2, bound3, h_try)
+            if step > span:
+                step = span
+            if step < clear[near] - s:
+                step = clear[near] - s
+            far_clear = clear[-near] - s
+            if far_clear < step:
+                g_far = gap0[-near] + near * du
+                far_bound2 = span_bound2 if step <= span else bound2
+                # concave lower bound g_far - g1 h - far_bound2 h^2 / 2: positive at both ends
+                if g_far - step * (g1 + 0.5 * far_bound2 * step) <= 0.0:
+                    step = max(safe_step(g_far, -g1, far_bound2), far_clear)
             h_try = 4.0 * step
-            s = max(s + step, math.nextafter(s, math.inf))  # at least one ulp: terminates
-        self.s, self.h_try = s, h_try
+            s = _progress(s, step)
+        self.s, self.h_try, budget.steps_left = s, h_try, steps_left
         return None
 
 
@@ -224,9 +260,8 @@ def departure(
     zero (they are rebuilt from the state); when ``separating`` (the contact force has just
     reached zero), a residual pressing g2 at that level is ignored and g3 decides.
     """
-    g2 = -wall * flow.derivative(2, 0.0)
-    g3 = -wall * flow.derivative(3, 0.0)
-    b2, b3, b4 = (flow.derivative_bound(n, 0.0) for n in (2, 3, 4))
+    x2, x3, b2, b3, b4, _ = flow.start_taylor()
+    g2, g3 = -wall * x2, -wall * x3
     if gap_rate > 0.0:
         push = -g2
         if r < 1.0 and push > DEPARTURE_NOISE * b2:

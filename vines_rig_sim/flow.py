@@ -11,12 +11,16 @@ P is the harmonic particular solution and Z fits the initial conditions. Increme
 x(s) - x0 - v0 s and x'(s) - v0 are formed with phi1(z) = e^z - 1 and phi2(z) = e^z - 1 - z so
 that they stay accurate to rounding relative to their own size when s is tiny (very short
 flights near a Zeno accumulation). Free flight uses mass = M; sticking uses mass = M + m.
+
+Everything that depends only on (mass, c, k) and the segment's amplitude and frequency lives in
+a :class:`Drive`, computed once per excitation segment; a flight then only fits Z and P to its
+initial state and phase (:meth:`Drive.flow`), which is the per-event cost.
 """
 
 from __future__ import annotations
 
-import cmath
 import math
+from cmath import exp as cmath_exp
 
 from vines_rig_sim.events import PlantError
 
@@ -33,19 +37,27 @@ def expm1_complex(z: complex) -> complex:
     return complex(real, (em1 + 1.0) * math.sin(z.imag))
 
 
-def phi2_with_scale(z: complex, expm1_z: complex) -> tuple[complex, float]:
-    """(exp(z) - 1 - z, size of the rounding error's scale) given expm1_z = exp(z) - 1.
+def exp_increments(z: complex, size: float) -> tuple[complex, complex, float]:
+    """(e^z - 1, e^z - 1 - z, rounding-error scale of the latter), given size = |z|.
 
-    The series needs no subtraction; above the radius the subtraction loses at most
-    log10(2 / 0.05) ~ 1.6 digits, which the returned scale |expm1_z| + |z| accounts for.
+    Below |z| = 1 both are accurate to rounding relative to their own size: the Taylor series
+    (no subtraction) below ``_PHI2_SERIES_RADIUS``, else the cancellation-free
+    :func:`expm1_complex`, where the subtraction loses at most log10(2 / 0.05) ~ 1.6 digits
+    (accounted for in the scale). From |z| = 1 on (s of at least 1/omega_n, no longer a short
+    flight) plain exp(z) - 1 and exp(z) - 1 - z: accurate to a few ulps of 1 + |z|, the
+    increments' natural scale there (one cmath.exp instead of four real functions).
     """
-    if abs(z) > _PHI2_SERIES_RADIUS:
-        return expm1_z - z, abs(expm1_z) + abs(z)
-    value = 0j
+    if size >= 1.0:
+        em1 = cmath_exp(z) - 1.0
+        return em1, em1 - z, abs(em1) + 1.0 + size
+    em1 = expm1_complex(z)
+    if size > _PHI2_SERIES_RADIUS:
+        return em1, em1 - z, abs(em1) + size
+    phi2 = 0j
     for coefficient in _PHI2_SERIES:  # Horner, z^9/9! + ... + z^2/2!
-        value = value * z + coefficient
-    value *= z * z
-    return value, abs(value)
+        phi2 = phi2 * z + coefficient
+    phi2 *= z * z
+    return em1, phi2, abs(phi2)
 
 
 def check_underdamped(mass: float, c: float, k: float) -> None:
@@ -69,31 +81,60 @@ def check_drive(mass: float, c: float, k: float, omega: float) -> complex:
     return denominator
 
 
+def beat_bound(
+    acceleration: complex, free_part: float, growth: float, bound2: float, size: float
+) -> float:
+    """min(bound2, |A + B| + |A| |lam - mu| span), see :meth:`LinearFlow.local`.
+
+    ``acceleration`` = A + B as computed, ``free_part`` = |A|, ``growth`` = |lam - mu| span;
+    the margin covers the rounding of A + B, a few ulps of ``size`` = |Z lam^2| + |P mu^2|
+    (not of |A + B|: A and B may nearly cancel, and e^(lam s) may have decayed far below 1).
+    """
+    beat = abs(acceleration) + free_part * growth + 1e-12 * size
+    return beat if beat < bound2 else bound2
+
+
+class Drive:
+    """The constants of Eq. (1) for one mass under one segment's amplitude E and frequency omega.
+
+    ``gain`` maps the forcing phasor e_hat = -i E exp(i phi) to the particular solution
+    P = gain e_hat, gain = (k + i c omega) / (k - mass omega^2 + i c omega).
+    """
+
+    __slots__ = ("alpha", "amplitude", "gain", "lam", "lam2", "mu", "mu2", "omega", "omega_d")
+    __slots__ += ("omega_n", "span", "beat_growth")
+
+    def __init__(self, mass: float, c: float, k: float, amplitude: float, omega: float) -> None:
+        check_underdamped(mass, c, k)
+        self.alpha = c / (2.0 * mass)
+        self.omega_n = math.sqrt(k / mass)
+        self.omega_d = math.sqrt(k / mass - self.alpha * self.alpha)
+        self.lam = complex(-self.alpha, self.omega_d)
+        self.lam2 = self.lam * self.lam
+        self.amplitude, self.omega = amplitude, omega
+        self.mu = complex(0.0, omega)
+        self.mu2 = self.mu * self.mu
+        if amplitude == 0.0:
+            self.gain = 0j
+            self.span, self.beat_growth = math.inf, 0.0
+        else:
+            self.gain = complex(k, c * omega) / check_drive(mass, c, k, omega)
+            # horizon of the beat bound in LinearFlow.local, and that bound's growth over it
+            self.span = 2.0 * math.pi / self.omega_n
+            self.beat_growth = abs(self.lam - self.mu) * self.span
+
+    def flow(self, x0: float, v0: float, phase: float) -> LinearFlow:
+        """The flow from (x0, v0) with the forcing at phase ``phase`` (phi at s = 0)."""
+        flow = LinearFlow.__new__(LinearFlow)
+        flow.fit(self, x0, v0, phase)
+        return flow
+
+
 class LinearFlow:
     """The oscillator's exact solution from (x0, v0) under one harmonic segment of e."""
 
-    __slots__ = (
-        "P",
-        "P_mu",
-        "P_mu2",
-        "Z",
-        "Z_lam",
-        "Z_lam2",
-        "abs_P",
-        "abs_Z",
-        "alpha",
-        "bound_P2",
-        "bound_P3",
-        "bound_Z2",
-        "bound_Z3",
-        "e_hat",
-        "lam",
-        "mu",
-        "omega",
-        "omega_n",
-        "v0",
-        "x0",
-    )
+    __slots__ = ("P", "P_mu", "P_mu2", "Z", "Z_lam", "Z_lam2", "abs_P", "abs_Z", "drive")
+    __slots__ += ("bound_P2", "bound_P3", "bound_Z2", "bound_Z3", "e_hat", "lam", "mu", "v0", "x0")
 
     def __init__(
         self,
@@ -106,73 +147,94 @@ class LinearFlow:
         phase: float,
         omega: float,
     ) -> None:
-        check_underdamped(mass, c, k)
-        self.x0, self.v0 = x0, v0
-        self.alpha = c / (2.0 * mass)
-        self.omega_n = math.sqrt(k / mass)
-        omega_d = math.sqrt(k / mass - self.alpha * self.alpha)
-        self.lam = complex(-self.alpha, omega_d)
-        self.mu = complex(0.0, omega)
-        self.omega = omega
+        self.fit(Drive(mass, c, k, amplitude, omega), x0, v0, phase)
+
+    def fit(self, drive: Drive, x0: float, v0: float, phase: float) -> None:
+        """Z and P (and their products used by the event search) for this initial state."""
+        self.drive, self.x0, self.v0 = drive, x0, v0
+        lam = self.lam = drive.lam
+        mu = self.mu = drive.mu
         # e(s) = Re[e_hat exp(mu s)] with e_hat = -i E exp(i phi)
+        amplitude = drive.amplitude
         self.e_hat = complex(amplitude * math.sin(phase), -amplitude * math.cos(phase))
-        if amplitude == 0.0:
-            self.P = 0j
-        else:
-            denominator = check_drive(mass, c, k, omega)
-            self.P = complex(k, c * omega) * self.e_hat / denominator
-        re_z = x0 - self.P.real
-        im_z = -(v0 - (self.P * self.mu).real + self.alpha * re_z) / omega_d
-        self.Z = complex(re_z, im_z)
-        self.abs_Z, self.abs_P = abs(self.Z), abs(self.P)
-        self.Z_lam, self.Z_lam2 = self.Z * self.lam, self.Z * self.lam**2
-        self.P_mu, self.P_mu2 = self.P * self.mu, self.P * self.mu**2
-        self.bound_Z2, self.bound_Z3 = self.abs_Z * self.omega_n**2, self.abs_Z * self.omega_n**3
-        self.bound_P2, self.bound_P3 = self.abs_P * omega**2, self.abs_P * omega**3
+        P = self.P = drive.gain * self.e_hat
+        P_mu = self.P_mu = P * mu
+        re_z = x0 - P.real
+        Z = self.Z = complex(re_z, -(v0 - P_mu.real + drive.alpha * re_z) / drive.omega_d)
+        self.Z_lam, self.Z_lam2 = Z * lam, Z * drive.lam2
+        self.P_mu2 = P * drive.mu2
+        abs_Z = self.abs_Z = abs(Z)
+        abs_P = self.abs_P = abs(P)
+        omega_n, omega = drive.omega_n, drive.omega
+        self.bound_Z2 = abs_Z * omega_n * omega_n
+        self.bound_Z3 = self.bound_Z2 * omega_n
+        self.bound_P2 = abs_P * omega * omega
+        self.bound_P3 = self.bound_P2 * omega
 
     # --- scalar evaluation (event loop) ---
-    def local(self, s: float) -> tuple[float, float, float, float, float, float]:
+    def local(self, s: float) -> tuple[float, float, float, float, float, float, float]:
         """Everything the event search needs at s, from two complex exponentials.
 
         Returns (x(s) - x0 - v0 s, x'(s) - v0, x''(s), rounding scale of the first, bound on
-        |x''| over [s, inf), bound on |x'''| over [s, inf)). The increments are accurate
-        relative to their own size even for tiny s.
+        |x''| over [s, inf), bound on |x'''| over [s, inf), bound on |x''| over
+        [s, s + drive.span]). The increments are accurate relative to their own size even for
+        tiny s (see :func:`exp_increments`).
+
+        The last one is the beat bound: with A = Z lam^2 e^(lam s) and B = P mu^2 e^(mu s),
+        x''(s + h) = Re[(A + B) e^(mu h) + A (e^(lam h) - e^(mu h))] and
+        |e^(lam h) - e^(mu h)| <= |lam - mu| h, so |x''| <= |A + B| + |A| |lam - mu| h. Near
+        resonance the two phasors turn together and it is about half of |A| + |B|.
         """
-        lam_s = self.lam * s
-        em1_lam = expm1_complex(lam_s)
-        phi2_lam, scale_lam = phi2_with_scale(lam_s, em1_lam)
-        exp_lam = em1_lam + 1.0
-        decay = abs(exp_lam)  # e^(-alpha s)
+        drive = self.drive
+        em1_lam, phi2_lam, scale_lam = exp_increments(self.lam * s, drive.omega_n * s)
+        decay = math.exp(-drive.alpha * s)
         curvature = self.Z * phi2_lam
         velocity = self.Z_lam * em1_lam
-        acceleration = self.Z_lam2 * exp_lam
+        acceleration = self.Z_lam2 * (em1_lam + 1.0)
         scale = self.abs_Z * scale_lam
         if self.abs_P:
-            mu_s = self.mu * s
-            em1_mu = expm1_complex(mu_s)
-            phi2_mu, scale_mu = phi2_with_scale(mu_s, em1_mu)
+            em1_mu, phi2_mu, scale_mu = exp_increments(self.mu * s, drive.omega * s)
             curvature += self.P * phi2_mu
             velocity += self.P_mu * em1_mu
             acceleration += self.P_mu2 * (em1_mu + 1.0)
             scale += self.abs_P * scale_mu
-        bound2 = self.bound_Z2 * decay + self.bound_P2
+        free_part = self.bound_Z2 * decay  # |A|
+        bound2 = free_part + self.bound_P2
         bound3 = self.bound_Z3 * decay + self.bound_P3
-        return curvature.real, velocity.real, acceleration.real, scale, bound2, bound3
+        size = self.bound_Z2 + self.bound_P2
+        span_bound2 = beat_bound(acceleration, free_part, drive.beat_growth, bound2, size)
+        return curvature.real, velocity.real, acceleration.real, scale, bound2, bound3, span_bound2
+
+    def start_taylor(self) -> tuple[float, float, float, float, float, float]:
+        """x''(0), x'''(0), the bounds on |x''|, |x'''|, |x''''| over [0, inf) and the beat
+        bound on |x''| over [0, drive.span] (see :meth:`local`)."""
+        drive = self.drive
+        acceleration = self.Z_lam2 + self.P_mu2
+        bound2 = self.bound_Z2 + self.bound_P2
+        return (
+            acceleration.real,
+            (self.Z_lam2 * self.lam + self.P_mu2 * self.mu).real,
+            bound2,
+            self.bound_Z3 + self.bound_P3,
+            self.bound_Z3 * drive.omega_n + self.bound_P3 * drive.omega,
+            beat_bound(acceleration, self.bound_Z2, drive.beat_growth, bound2, bound2),
+        )
 
     def derivative(self, order: int, s: float) -> float:
         """d^order x / ds^order at s (order >= 1)."""
+        lam_n, mu_n = self.lam**order, self.mu**order
         if s == 0.0:
-            return (self.Z * self.lam**order + self.P * self.mu**order).real
+            return (self.Z * lam_n + self.P * mu_n).real
         return (
-            self.Z * self.lam**order * cmath.exp(self.lam * s)
-            + self.P * self.mu**order * cmath.exp(self.mu * s)
+            self.Z * lam_n * cmath_exp(self.lam * s) + self.P * mu_n * cmath_exp(self.mu * s)
         ).real
 
     def derivative_bound(self, order: int, s: float) -> float:
         """Rigorous bound on |d^n x / ds^n| over [s, inf): |Z| wn^n e^(-alpha s) + |P| w^n."""
+        drive = self.drive
         return (
-            self.abs_Z * self.omega_n**order * math.exp(-self.alpha * s)
-            + self.abs_P * self.omega**order
+            self.abs_Z * drive.omega_n**order * math.exp(-drive.alpha * s)
+            + self.abs_P * drive.omega**order
         )
 
     def displacement_bound(self) -> float:

@@ -17,9 +17,9 @@ import numpy as np
 
 from vines_msgs_py.params import RigParameters
 from vines_rig_sim.contact import Budget, GapSearch, StickSearch
-from vines_rig_sim.events import PlantState, Samples
+from vines_rig_sim.events import Samples
 from vines_rig_sim.excitation import ExcitationSegment
-from vines_rig_sim.flow import LinearFlow
+from vines_rig_sim.flow import Drive
 
 PhaseEvent = tuple[str, float, int]
 """(kind, s, wall) with kind "impact", "separation" or "stick"."""
@@ -75,8 +75,17 @@ def _evaluate_few(times: np.ndarray, pieces: list[tuple[int, int, SampleModel]])
     return Samples(*np.array(rows).T.copy())
 
 
-def _flow(mass: float, rig: RigParameters, t0: float, x0: float, v0: float, seg: ExcitationSegment):
-    return LinearFlow(mass, rig.c, rig.k, x0, v0, seg.amplitude, seg.phase_at(t0), seg.omega)
+State = tuple[float, float, float, float]
+"""(q1, q1_dot, q2, q2_dot) inside the event loop (a :class:`PlantState` only at the API)."""
+
+
+class Drives:
+    """The :class:`Drive` of free flight (mass M) and of sticking (M + m) under one segment."""
+
+    def __init__(self, rig: RigParameters, segment: ExcitationSegment) -> None:
+        self.segment = segment
+        self.free = Drive(rig.M, rig.c, rig.k, segment.amplitude, segment.omega)
+        self.stick = Drive(rig.M + rig.m, rig.c, rig.k, segment.amplitude, segment.omega)
 
 
 class FreeFlight:
@@ -84,29 +93,15 @@ class FreeFlight:
 
     kind = "free"
 
-    def __init__(
-        self,
-        rig: RigParameters,
-        t0: float,
-        state: PlantState,
-        segment: ExcitationSegment,
-    ) -> None:
-        self.t0, self.segment = t0, segment
-        self.q1, self.v1, self.q2, self.v2 = state.q1, state.q1_dot, state.q2, state.q2_dot
-        self.flow = _flow(rig.M, rig, t0, self.q1, self.v1, segment)
-        self.search = GapSearch(
-            self.flow,
-            rig.b,
-            self.q1 - self.q2,
-            self.v1 - self.v2,
-            self.q2,
-            self.v2,
-            t0,
-        )
+    def __init__(self, drives: Drives, b: float, t0: float, state: State) -> None:
+        self.t0 = t0
+        self.q1, self.v1, self.q2, self.v2 = q1, v1, q2, v2 = state
+        self.flow = drives.free.flow(q1, v1, drives.segment.phase_at(t0))
+        self.search = GapSearch(self.flow, b, q1 - q2, v1 - v2, q2, v2, t0)
 
-    def state_at(self, s: float) -> PlantState:
+    def state_at(self, s: float) -> State:
         curvature, velocity_increment, *_ = self.flow.local(s)
-        return PlantState(
+        return (
             self.q1 + self.v1 * s + curvature,
             self.v1 + velocity_increment,
             self.q2 + self.v2 * s,
@@ -129,25 +124,18 @@ class Sticking:
 
     kind = "stick"
 
-    def __init__(
-        self,
-        rig: RigParameters,
-        t0: float,
-        state: PlantState,
-        segment: ExcitationSegment,
-        wall: int,
-    ) -> None:
-        self.t0, self.segment, self.wall = t0, segment, wall
-        self.offset = wall * rig.b
-        self.q1, self.v1 = state.q1, state.q1_dot
-        self.flow = _flow(rig.M + rig.m, rig, t0, self.q1, self.v1, segment)
+    def __init__(self, drives: Drives, b: float, t0: float, state: State, wall: int) -> None:
+        self.t0, self.wall = t0, wall
+        self.offset = wall * b
+        self.q1, self.v1 = state[0], state[1]
+        self.flow = drives.stick.flow(self.q1, self.v1, drives.segment.phase_at(t0))
         self.search = StickSearch(self.flow, wall, t0)
 
-    def state_at(self, s: float) -> PlantState:
+    def state_at(self, s: float) -> State:
         curvature, velocity_increment, *_ = self.flow.local(s)
         q1 = self.q1 + self.v1 * s + curvature
         v1 = self.v1 + velocity_increment
-        return PlantState(q1, v1, q1 - self.offset, v1)
+        return (q1, v1, q1 - self.offset, v1)
 
     def sample_model(self) -> SampleModel:
         flow = self.flow
@@ -165,8 +153,8 @@ class Cascade(Sticking):
 
     kind = "cascade"
 
-    def __init__(self, rig, t0, state, segment, wall: int, duration: float) -> None:
-        super().__init__(rig, t0, state, segment, wall)
+    def __init__(self, drives, b, t0, state, wall: int, duration: float) -> None:
+        super().__init__(drives, b, t0, state, wall)
         self.duration = duration
 
     def next_event(self, s_limit: float, budget: Budget) -> PhaseEvent | None:

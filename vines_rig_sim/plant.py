@@ -38,7 +38,9 @@ from vines_rig_sim.flow import check_drive, check_underdamped
 from vines_rig_sim.phases import (
     SCALAR_SAMPLES,
     Cascade,
+    Drives,
     FreeFlight,
+    State,
     Sticking,
     evaluate_samples,
 )
@@ -94,9 +96,11 @@ class ImpactPlant:
             )
         self._t = _finite("t0", t0)
         self._segment = ExcitationSegment(self._t, 0.0, 0.0, 0.0)
+        self._drives = Drives(rig, self._segment)
         self._queue: list[ExcitationSegment] = []
         self._events: list[PlantEvent] = []
-        self._phase = self._begin_motion(self._t, state, self._budget())
+        initial = (state.q1, state.q1_dot, state.q2, state.q2_dot)
+        self._phase = self._begin_motion(self._t, initial, self._budget())
 
     @classmethod
     def from_normalized(
@@ -115,7 +119,7 @@ class ImpactPlant:
     @property
     def state(self) -> PlantState:
         """State at :attr:`t` (after any event at exactly :attr:`t`)."""
-        return self._phase.state_at(self._t - self._phase.t0)
+        return PlantState(*self._phase.state_at(self._t - self._phase.t0))
 
     @property
     def segment(self) -> ExcitationSegment:
@@ -166,19 +170,21 @@ class ImpactPlant:
         times = self._check_sample_times(sample_times, t_end)
         pieces = []
         budget = self._budget()
-        next_sample = 0
+        next_sample, next_time = 0, times[0] if len(times) else math.inf
         while True:
             phase = self._phase
             t_switch = self._queue[0].t_start if self._queue else math.inf
             horizon = min(t_end, t_switch)
             event = phase.next_event(horizon - phase.t0, budget)
             t_stop = phase.t0 + event[1] if event else horizon
-            final = event is None and horizon == t_end and t_switch > t_end
-            side = "right" if final else "left"
-            stop_index = int(times.searchsorted(t_stop, side=side))
-            if stop_index > next_sample:
-                pieces.append((next_sample, stop_index, phase.sample_model()))
-                next_sample = stop_index
+            if t_stop >= next_time:  # this phase covers samples
+                final = event is None and horizon == t_end and t_switch > t_end
+                side = "right" if final else "left"
+                stop_index = int(times.searchsorted(t_stop, side=side))
+                if stop_index > next_sample:
+                    pieces.append((next_sample, stop_index, phase.sample_model()))
+                    next_sample = stop_index
+                    next_time = times[next_sample] if next_sample < len(times) else math.inf
             if event is not None:
                 self._handle(event, budget)
             elif t_switch <= t_end:
@@ -228,7 +234,7 @@ class ImpactPlant:
             self._phase = self._leave_wall(t, state, wall, budget, separating=True)
         else:  # end of a summed Zeno cascade
             self._record(StickEvent(t, wall), budget)
-            self._phase = Sticking(self.rig, t, state, self._segment, wall)
+            self._phase = Sticking(self._drives, self.rig.b, t, state, wall)
 
     def _switch_segment(self, budget: Budget) -> None:
         segment = self._queue.pop(0)
@@ -236,12 +242,14 @@ class ImpactPlant:
         t = segment.t_start
         state = phase.state_at(t - phase.t0)
         self._t, self._segment = t, segment
+        self._drives = Drives(self.rig, segment)
         self._record(ExcitationEvent(t, segment), budget)
+        b = self.rig.b
         if isinstance(phase, Cascade):
             remaining = max(phase.duration - (t - phase.t0), 0.0)
-            self._phase = Cascade(self.rig, t, state, segment, phase.wall, remaining)
+            self._phase = Cascade(self._drives, b, t, state, phase.wall, remaining)
         elif isinstance(phase, Sticking):
-            self._phase = Sticking(self.rig, t, state, segment, phase.wall)
+            self._phase = Sticking(self._drives, b, t, state, phase.wall)
         else:
             self._phase = self._begin_motion(t, state, budget)
 
@@ -249,49 +257,52 @@ class ImpactPlant:
         self._events.append(event)
         budget.event(event.t)
 
-    def _on_wall(self, state: PlantState, wall: int) -> PlantState:
+    def _on_wall(self, state: State, wall: int) -> State:
         """Project the particle onto ``wall`` (q1 - q2 = wall b), see the module docstring."""
-        return PlantState(state.q1, state.q1_dot, state.q1 - wall * self.rig.b, state.q2_dot)
+        q1, q1_dot, _, q2_dot = state
+        return (q1, q1_dot, q1 - wall * self.rig.b, q2_dot)
 
-    def _begin_motion(self, t: float, state: PlantState, budget: Budget):
+    def _begin_motion(self, t: float, state: State, budget: Budget):
         """The phase that starts from a free ``state`` (touching a wall or not) at ``t``."""
-        gap_to_wall = self.rig.b - abs(state.relative_displacement)
-        if gap_to_wall > CONTACT_TOLERANCE * self.rig.b:
-            return FreeFlight(self.rig, t, state, self._segment)
-        wall = 1 if state.relative_displacement > 0.0 else -1
+        u = state[0] - state[2]
+        if self.rig.b - abs(u) > CONTACT_TOLERANCE * self.rig.b:
+            return FreeFlight(self._drives, self.rig.b, t, state)
+        wall = 1 if u > 0.0 else -1
         return self._leave_wall(t, self._on_wall(state, wall), wall, budget)
 
     def _leave_wall(
-        self, t: float, state: PlantState, wall: int, budget: Budget, separating: bool = False
+        self, t: float, state: State, wall: int, budget: Budget, separating: bool = False
     ):
         """Impact if approaching, then free flight, Zeno cascade or sticking (contact.departure)."""
         rig = self.rig
-        if wall * state.relative_velocity > 0.0:  # still approaching the wall
+        if wall * (state[1] - state[3]) > 0.0:  # still approaching the wall
             state = self._impact(t, state, wall, budget)
-        flight = FreeFlight(rig, t, state, self._segment)
-        gap_rate = max(-wall * state.relative_velocity, 0.0)
+        flight = FreeFlight(self._drives, rig.b, t, state)
+        gap_rate = max(-wall * (state[1] - state[3]), 0.0)
         kind, s = departure(flight.flow, wall, gap_rate, rig.r, rig.b, separating)
         if kind == "free" or separating:
             flight.search.start_on_wall(wall, s if kind == "free" else 0.0)
             return flight
         merged = self._merge(state, wall)
         if kind == "cascade":
-            return Cascade(rig, t, merged, self._segment, wall, s)
+            return Cascade(self._drives, rig.b, t, merged, wall, s)
         self._record(StickEvent(t, wall), budget)
-        return Sticking(rig, t, merged, self._segment, wall)
+        return Sticking(self._drives, rig.b, t, merged, wall)
 
-    def _impact(self, t: float, state: PlantState, wall: int, budget: Budget) -> PlantState:
+    def _impact(self, t: float, state: State, wall: int, budget: Budget) -> State:
         """Eq. (2): u'+ = -r u'-, M q1' + m q2' conserved."""
         rig = self.rig
-        before = state.relative_velocity
-        q1_dot = state.q1_dot - rig.m * (1.0 + rig.r) * before / (rig.M + rig.m)
+        q1, q1_dot, q2, q2_dot = state
+        before = q1_dot - q2_dot
+        q1_dot -= rig.m * (1.0 + rig.r) * before / (rig.M + rig.m)
         # q2' from the restitution law itself, so that r = 0 leaves exactly no relative speed
-        after = PlantState(state.q1, q1_dot, state.q2, q1_dot + rig.r * before)
-        self._record(ImpactEvent(t, wall, before, after.relative_velocity, after), budget)
+        after = (q1, q1_dot, q2, q1_dot + rig.r * before)
+        rel_after = after[1] - after[3]
+        self._record(ImpactEvent(t, wall, before, rel_after, PlantState(*after)), budget)
         return after
 
-    def _merge(self, state: PlantState, wall: int) -> PlantState:
+    def _merge(self, state: State, wall: int) -> State:
         """Common velocity of the sticking pair (momentum conserved)."""
         rig = self.rig
-        velocity = (rig.M * state.q1_dot + rig.m * state.q2_dot) / (rig.M + rig.m)
-        return PlantState(state.q1, velocity, state.q1 - wall * rig.b, velocity)
+        velocity = (rig.M * state[1] + rig.m * state[3]) / (rig.M + rig.m)
+        return (state[0], velocity, state[0] - wall * rig.b, velocity)
