@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from vines_msgs_py.ros_env import (
     apply_ros_environment,
@@ -29,6 +30,9 @@ REPO = Path(__file__).resolve().parents[1]
 SHM = Path("/dev/shm")
 
 apply_ros_environment()
+settings.register_profile("ci", derandomize=True, database=None)
+if os.environ.get("CI"):
+    settings.load_profile("ci")  # CI replays the same examples on every run
 os.environ.setdefault("PYTHONFAULTHANDLER", "1")
 ROS_TEST_TIMEOUT_S = 120
 """Hard limit of a ``ros`` test: a native deadlock ends the run with stack dumps, never hangs."""

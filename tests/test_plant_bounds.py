@@ -41,11 +41,11 @@ def test_local_bounds_dominate_the_derivatives_on_a_dense_grid(
     exp_lam, exp_mu = np.exp(flow.lam * (s + h)), np.exp(flow.mu * (s + h))
     x2 = (flow.Z * flow.lam**2 * exp_lam + flow.P * flow.mu**2 * exp_mu).real
     x3 = (flow.Z * flow.lam**3 * exp_lam + flow.P * flow.mu**3 * exp_mu).real
-    slack = 1.0 + 1e-12
-    assert np.max(np.abs(x2)) <= bound2 * slack
-    assert np.max(np.abs(x3)) <= bound3 * slack
+    slack, underflow = 1.0 + 1e-12, 1e-300  # relative rounding; subnormal results lose digits
+    assert np.max(np.abs(x2)) <= bound2 * slack + underflow
+    assert np.max(np.abs(x3)) <= bound3 * slack + underflow
     within_span = h <= flow.drive.span
-    assert np.max(np.abs(x2[within_span])) <= span_bound2 * slack
+    assert np.max(np.abs(x2[within_span])) <= span_bound2 * slack + underflow
 
 
 def test_beat_bound_is_tighter_near_resonance():
