@@ -1,6 +1,7 @@
 """``vines theory`` and ``vines design`` run in-process and agree with the library."""
 
 import json
+import math
 
 import pytest
 
@@ -133,3 +134,23 @@ def test_unparsable_flag_is_an_argparse_error(capsys):
         main(["theory", "--G", "lots"])
     assert exc.value.code == 2
     assert "invalid float value" in capsys.readouterr().err
+
+
+def test_resonance_is_an_equilibrium_of_54_at_its_own_detuning(capsys):
+    """The quartic of (64) and the quadratic (54) are independent routes to the same state:
+    at σ = σ_R each resonant state is a root of (54), with γ = -π/2 and the same stability."""
+    out = _run_json(capsys, ["theory", "--G", "1.1", "--json"])
+    R, lam = TABLE1.R, TABLE1.lam
+    for branch in ("right", "left"):
+        state = out["resonance"][branch]
+        matches = [
+            e
+            for e in th.equilibria(R, lam, 1.1, state["sigma"])
+            if e["C2"] == pytest.approx(state["C2"], rel=1e-9)
+        ]
+        assert len(matches) == 1 and matches[0]["branch"] == branch
+        assert matches[0]["gamma"] == pytest.approx(-math.pi / 2, abs=1e-9)
+        assert matches[0]["stable"] == state["stable"]
+    # docs/theory.md: both stable along the SIM, only the right one inside (56)
+    assert out["resonance"]["right"]["in_stable_range"]
+    assert not out["resonance"]["left"]["in_stable_range"]

@@ -18,7 +18,7 @@ from vines_decay_analyzer.extraction import (
     find_release_time,
 )
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.params import TABLE1
+from vines_msgs_py.params import TABLE1, RigParameters
 
 EPS, R = TABLE1.epsilon, TABLE1.R
 C2_MIN = float(theory.C2_min(R))
@@ -164,3 +164,18 @@ def test_bad_input_raises_vines_errors_naming_the_problem(synthetic):
     with pytest.raises(DecayDataError, match="at least 2 finite"):
         extract_backbone(data, reference_points=[(0.1, -1.0)])
     assert issubclass(DecayDataError, VinesError) and issubclass(EstimatorError, VinesError)
+
+
+def test_elastic_undamped_rig_gives_a_report_without_nan():
+    """r = 1, c = 0 (the stress_elastic_undamped scene): R = 0, so C̃_min = 0, D_NES = 0 and
+    (97) never reaches C̃_min; the report says so with nulls instead of crashing."""
+    rig = RigParameters(c=0.0, r=1.0)
+    tau = np.arange(0.0, 40 * 2 * math.pi, rig.omega0 / 1000.0)
+    decay = synthetic_decay.linear_law_decay(
+        tau, epsilon=rig.epsilon, C2_0=0.3, rate=1e-4, offset=0.0, sigma0=-1.0, sigma1=0.2
+    )
+    report = extract_backbone(synthetic_decay.as_decay_data(decay, rig))
+    document = json.loads(json.dumps(report.to_json(), allow_nan=False))
+    assert document["D_NES_theory"] == 0.0 and document["D_NES_measured"] is None
+    assert document["active_end_time_theory"] is None
+    assert document["C2_at_release"] == pytest.approx(0.3, rel=1e-4)

@@ -74,7 +74,7 @@ def test_default_recovers_sigma_better_than_1e_3_at_every_peak(fast_decay):
     decay, tau_peak, *_ = fast_decay
     error = sigma_error(decay, tau_peak, "default")
     assert np.all(np.isfinite(error))  # no point dropped, record ends included
-    assert np.max(np.abs(error)) < 1e-3
+    assert np.max(np.abs(error)) < 3e-4  # docs/extraction.md: 2.0e-4 (the issue's target: 1e-3)
 
 
 def test_zero_crossings_recover_sigma_better_than_1e_3(fast_decay):
@@ -82,7 +82,7 @@ def test_zero_crossings_recover_sigma_better_than_1e_3(fast_decay):
     error = sigma_error(decay, tau_peak, "zero-crossings")
     inside = np.isfinite(error)
     assert np.count_nonzero(~inside) <= 2  # before the first/after the last mid-crossing
-    assert np.max(np.abs(error[inside])) < 1e-3
+    assert np.max(np.abs(error[inside])) < 4e-4  # docs/extraction.md: 2.9e-4
 
 
 def test_raw_derivative_at_the_peaks_reads_Omega_squared_not_Omega(fast_decay):
@@ -99,7 +99,18 @@ def test_raw_derivative_at_the_peaks_reads_Omega_squared_not_Omega(fast_decay):
 def test_one_period_mean_is_biased_beyond_1e_3_for_this_decay_rate(fast_decay):
     decay, tau_peak, *_ = fast_decay
     error = sigma_error(decay, tau_peak, "one-period-mean")
-    assert np.nanmax(np.abs(error)) > 2e-3
+    assert np.nanmax(np.abs(error)) > 1e-2  # docs/extraction.md: 1.6e-2 max
+    assert np.nanmedian(error) > 1e-3  # and 2e-3 median: a bias, not noise at the ends
+
+
+def test_hilbert_on_the_fast_decay_is_a_cross_check_only(fast_decay):
+    """Trimmed Hilbert: unbiased in the median, but the end effects survive the trimming
+    where the amplitude has become small (docs/extraction.md: max 0.17, median 1.6e-4)."""
+    decay, tau_peak, *_ = fast_decay
+    error = sigma_error(decay, tau_peak, "hilbert")
+    kept = np.isfinite(error)
+    assert abs(np.median(error[kept])) < 1e-3
+    assert np.max(np.abs(error[kept])) > 0.1
 
 
 def test_default_window_without_the_mean_offset_correction_is_biased(fast_decay):

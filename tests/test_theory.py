@@ -157,7 +157,8 @@ def test_backbone_omega_and_k4_at_zero_detuning():
 @FAST
 @given(st.floats(1e-3, 0.999))
 def test_xi_inverse(R):
-    assert th.R_from_xi(th.xi(R)) == pytest.approx(R, rel=1e-6)
+    assert th.R_from_xi(th.xi(R)) == pytest.approx(R, rel=1e-11)
+    assert th.R_from_xi(th.XI_MIN) == pytest.approx(1.0, abs=1e-7)  # double root: sqrt(eps)
 
 
 def test_xi_domain_errors():
@@ -220,3 +221,28 @@ def test_decay_numerical_accepts_any_time_order_and_the_threshold_start():
     assert at_threshold[0] == th.C2_min(R) and np.isnan(at_threshold[1])
     with pytest.raises(th.TheoryError, match="activation threshold"):
         th.active_phase_end(0.5 * th.C2_min(R), R, lam)
+
+
+def test_elastic_impacts_never_leave_the_sim():
+    """R = 0 (r = 1): C̃_min = 0, k2 = k3 = 0 and (97) is D1 C̃ = -λ C̃, so C̃ = C̃_0 e^{-λ τ1}."""
+    lam, c0 = 1.4274, 0.3
+    assert th.active_phase_end(c0, 0.0, lam) == math.inf
+    tau1 = np.array([0.0, 0.5, 2.0, 10.0])
+    expected = c0 * np.exp(-lam * tau1)
+    assert th.decay_numerical(tau1, c0, 0.0, lam) == pytest.approx(expected, rel=1e-10)
+    assert th.decay_exponential(tau1, c0, 0.0, lam) == pytest.approx(expected, rel=1e-14)
+    assert th.decay_linear(tau1, c0, 0.0, lam) == pytest.approx(np.full(4, c0))  # slope 0
+    # undamped and elastic: α̃ = K̃ = 0, no decay at all (and no 0/0)
+    with np.errstate(all="raise"):
+        assert th.decay_exponential(tau1, c0, 0.0, 0.0) == pytest.approx(np.full(4, c0))
+        q1 = th.q1_approx_exponential(tau1, 0.01, -1.0, 0.015, 0.0, 0.0, 0.0084, 55.4)
+    assert np.all(np.isfinite(q1))
+
+
+def test_is_stable_is_the_eigenvalue_test():
+    rng = np.random.default_rng(7)
+    matrices = rng.normal(size=(500, 2, 2))
+    expected = np.all(np.linalg.eigvals(matrices).real < 0.0, axis=-1)
+    assert np.array_equal(th.is_stable(matrices), expected)
+    assert th.is_stable([[-1.0, 0.0], [0.0, -2.0]]) is True
+    assert th.is_stable([[-np.inf, 0.0], [0.0, -1.0]]) is False  # the fold of the SIM

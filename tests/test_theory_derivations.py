@@ -12,6 +12,7 @@ import pytest
 import sympy as sp
 
 from vines_decay_analyzer import theory as th
+from vines_msgs_py.params import TABLE1
 
 B, R, C, x, lam, sig, G, tau = sp.symbols("B R Ctilde x lambda sigma G tau", real=True)
 SIM = R**2 * B**2 + (1 - sp.pi * B / 2) ** 2  # (41)
@@ -48,6 +49,7 @@ def test_C2_max_sits_at_B_star_for_every_R():
     b_star = 2 * sp.pi / (sp.pi**2 - 4)
     c2_max = (R**2 * sp.pi**2 + 4) / (sp.pi**2 / 2 - 2) ** 2  # (56)
     assert sp.simplify(SIM.subs(B, b_star) - c2_max) == 0
+    assert th.B_STAR == pytest.approx(float(b_star), rel=1e-15)
     for r_val in SAMPLE_R:
         assert th.C2_max(r_val) == pytest.approx(float(c2_max.subs(R, r_val)), rel=1e-14)
 
@@ -187,7 +189,18 @@ def test_113_115_damping_ratios():
     eps, omega0 = m / M, sp.sqrt(k / M)
     lam_3 = c / (m * omega0)
     assert sp.simplify(sp.Rational(1, 2) * eps * lam_3 - c / (2 * sp.sqrt(k * M))) == 0  # (115)
-    assert th.D_LO(0.0084, 1.4274) == pytest.approx(0.5 * 0.0084 * 1.4274)
-    total = th.D_LO_NES(0.0084, 1.4274, 0.2121)
-    assert total == pytest.approx(th.D_LO(0.0084, 1.4274) + th.D_NES(0.0084, 0.2121), rel=1e-14)
-    assert total == pytest.approx(0.5 * 0.0084 * th.alpha_tilde(0.2121, 1.4274), rel=1e-14)
+    rig = TABLE1
+    assert th.D_LO(rig.epsilon, rig.lam) == pytest.approx(
+        rig.c / (2 * math.sqrt(rig.k * rig.M)), rel=1e-14
+    )
+    # (112)/(113): the envelope of q1 decays as exp(-α̃ ε ω0 t/2) = exp(-D ω0 t), D = ε α̃/2,
+    # with α̃ = k1 of (52) = λ + (8/π²) R B_min; the NES part is the R term
+    b_min, _ = _sim_minimum()
+    for r_val in SAMPLE_R:
+        alpha = float((lam + 8 / sp.pi**2 * R * b_min).subs({R: r_val, lam: rig.lam}))
+        total = th.D_LO_NES(rig.epsilon, rig.lam, r_val)
+        assert total == pytest.approx(0.5 * rig.epsilon * alpha, rel=1e-14)
+        assert th.D_NES(rig.epsilon, r_val) == pytest.approx(
+            0.5 * rig.epsilon * (alpha - rig.lam), rel=1e-12
+        )
+        assert total == pytest.approx(th.D_LO(rig.epsilon, rig.lam) + th.D_NES(rig.epsilon, r_val))

@@ -231,8 +231,9 @@ def _envelope_models(plt, report: BackboneReport, data: DecayData):
         label="Ĉ² at the envelope peaks (active)",
     )
     if report.C2_at_release >= c2_min:
-        end = theory.active_phase_end(report.C2_at_release, R, lam)
-        tau1 = np.linspace(0.0, 1.1 * end, 400)
+        end = theory.active_phase_end(report.C2_at_release, R, lam)  # inf for R = 0
+        record_end = eps * omega0 * (data.t[-1] - report.release_time)
+        tau1 = np.linspace(0.0, 1.1 * end if math.isfinite(end) else record_end, 400)
         t = tau1 / (eps * omega0)
         C0 = report.C2_at_release
         ax.plot(

@@ -9,8 +9,6 @@ import sys
 import unicodedata
 from typing import Any
 
-import numpy as np
-
 from vines_decay_analyzer import theory
 from vines_decay_analyzer.design import DesignResult, design_nes
 from vines_msgs_py.params import RigParameters, add_rig_arguments, load_rig, rig_from_args
@@ -63,14 +61,13 @@ def resonance_report(rig: RigParameters, G: float) -> dict[str, dict[str, Any] |
             continue
         sigma = float(theory.backbone_sigma(C2, rig.R, branch))
         jac = theory.slow_flow_jacobian(C2, -math.pi / 2, rig.R, rig.lam, G, sigma, branch)
-        eigenvalues = np.linalg.eigvals(jac)
         out[branch] = {
             "C2": C2,
             "B": float(theory.sim_B(C2, rig.R, branch)),
             "sigma": sigma,
             "Omega": float(theory.backbone_Omega(C2, rig.R, rig.epsilon, branch)),
             "q1_amplitude": rig.b * math.sqrt(C2),
-            "stable": bool(np.all(eigenvalues.real < 0.0)),
+            "stable": bool(theory.is_stable(jac)),
             "in_stable_range": bool(theory.in_stable_range(C2, rig.R, branch)),
         }
     return out

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 
 from vines_decay_analyzer import theory
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.params import EPSILON_SMALL_LIMIT, ParameterError, RigParameters
+from vines_msgs_py.params import EPSILON_SMALL_LIMIT, TABLE1, ParameterError, RigParameters
 
 
 class DesignError(VinesError, ValueError):
@@ -61,7 +61,7 @@ def design_nes(
     q1_max: float,
     q1_min: float,
     damping: float,
-    rig_lo: tuple[float, float, float] = (3.807, 2.53, 11.68e3),
+    rig_lo: tuple[float, float, float] = (TABLE1.M, TABLE1.c, TABLE1.k),
     R: float | None = None,
 ) -> DesignResult:
     """NES design for the operating range (q1_min, q1_max) [m] and damping ratio ``damping``.

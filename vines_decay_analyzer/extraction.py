@@ -246,7 +246,8 @@ def extract_backbone(
     if C2_0 >= float(theory.C2_min(R)):
         tau1 = eps * (tau_peak[active] - tau_release)
         envelope = envelope_residuals(tau1, C2[active], C2_0, R, lam)
-        end_theory = release + theory.active_phase_end(C2_0, R, lam) / (eps * omega0)
+        end_tau1 = theory.active_phase_end(C2_0, R, lam)  # inf for R = 0: never leaves the SIM
+        end_theory = release + end_tau1 / (eps * omega0) if math.isfinite(end_tau1) else None
     else:
         envelope, end_theory = {}, None
         notes.append(f"C2 at release {C2_0:.4g} is below C2_min: no active decay")

@@ -151,10 +151,10 @@ class BackboneReport:
             "sigma_residual_max": self.sigma_residual.max,
             "sigma_residual_count": self.sigma_residual.count,
             "envelope_residual": {k: s.to_json() for k, s in self.envelope.items()},
-            "active_end_time": self.active_end_time,
-            "active_end_time_theory": self.active_end_time_theory,
-            "nes_damping_scale": self.nes_damping_scale,
-            "D_NES_measured": self.D_NES_measured,
+            "active_end_time": _finite_or_none(self.active_end_time),
+            "active_end_time_theory": _finite_or_none(self.active_end_time_theory),
+            "nes_damping_scale": _finite_or_none(self.nes_damping_scale),
+            "D_NES_measured": _finite_or_none(self.D_NES_measured),
             "D_NES_theory": self.D_NES_theory,
             "D_LO": self.D_LO,
             "reference": None if self.reference is None else self.reference.to_json(),
@@ -201,7 +201,10 @@ def nes_damping_scale(
     if np.count_nonzero(keep) < 3:
         return None
     nes, excess = nes[keep], (decay - lam * C2_mid)[keep]
-    return float(np.dot(nes, excess) / np.dot(nes, nes))
+    norm = float(np.dot(nes, nes))
+    if norm == 0.0:
+        return None  # R = 0: elastic impacts, (96) has no NES term to scale
+    return float(np.dot(nes, excess) / norm)
 
 
 def compare_with_reference(

@@ -196,11 +196,18 @@ def slow_flow_jacobian(
     return np.stack([np.stack([j11, j12], axis=-1), np.stack([j21, j22], axis=-1)], axis=-2)
 
 
-def _is_stable(jacobian: Array) -> Array:
-    """Both eigenvalues of each 2x2 matrix in the open left half-plane (trace < 0, det > 0)."""
-    trace = jacobian[..., 0, 0] + jacobian[..., 1, 1]
-    det = jacobian[..., 0, 0] * jacobian[..., 1, 1] - jacobian[..., 0, 1] * jacobian[..., 1, 0]
-    return (trace < 0.0) & (det > 0.0)
+def is_stable(jacobian: ArrayLike) -> Array | bool:
+    """Both eigenvalues of each 2x2 matrix in the open left half-plane (trace < 0, det > 0).
+
+    False where an entry is not finite (the fold B = B_min of :func:`slow_flow_jacobian`).
+    """
+    jacobian = np.asarray(jacobian, dtype=float)
+    with np.errstate(invalid="ignore"):
+        trace = jacobian[..., 0, 0] + jacobian[..., 1, 1]
+        det = jacobian[..., 0, 0] * jacobian[..., 1, 1] - jacobian[..., 0, 1] * jacobian[..., 1, 0]
+    finite = np.all(np.isfinite(jacobian), axis=(-2, -1))
+    stable = finite & (trace < 0.0) & (det > 0.0)
+    return bool(stable) if stable.ndim == 0 else stable
 
 
 # --- steady states, Eqs. (50)-(55) -----------------------------------------------------------
@@ -285,7 +292,7 @@ def equilibria(R: float, lam: float, G: float, sigma: float) -> list[dict[str, f
         gamma = math.atan2(sin_g, cos_g)
         branch: Branch = "right" if B >= float(B_min(R)) else "left"
         jac = slow_flow_jacobian(C2, gamma, R, lam, G, sigma, branch)
-        stable = bool(np.all(np.isfinite(jac)) and _is_stable(jac))
+        stable = bool(is_stable(jac))
         states.append({"B": B, "C2": C2, "gamma": gamma, "stable": stable, "branch": branch})
     return states
 
@@ -415,20 +422,34 @@ def K_tilde_as_printed(R: ArrayLike) -> Array | float:
     return _out(-4.0 / PI * R * (PI**2 / 4.0 - R) / _sim_scale(R) ** 2)
 
 
+def _decay_rate_and_offset(R: ArrayLike, lam: ArrayLike) -> tuple[Array, Array]:
+    """(α̃, K̃/α̃) of (101); the offset is 0 where α̃ = 0 (λ = R = 0, where K̃ = 0 too)."""
+    alpha, K = np.asarray(alpha_tilde(R, lam)), np.asarray(K_tilde(R))
+    shape = np.broadcast(alpha, K).shape
+    return alpha, np.divide(K, alpha, out=np.zeros(shape), where=alpha > 0.0)
+
+
 def decay_exponential(
     tau1: ArrayLike, C2_0: ArrayLike, R: ArrayLike, lam: ArrayLike
 ) -> Array | float:
-    """C̃_app(τ1) = (C̃_0 - K̃/α̃) e^{-α̃ τ1} + K̃/α̃ (101), the solution of (99)."""
+    """C̃_app(τ1) = (C̃_0 - K̃/α̃) e^{-α̃ τ1} + K̃/α̃ (101), the solution of (99).
+
+    α̃ = 0 only for λ = R = 0, where K̃ = 0 too and C̃_app = C̃_0.
+    """
     tau1, C2_0 = _array("tau1", tau1), _array("C2_0", C2_0, 0.0)
-    alpha, K = np.asarray(alpha_tilde(R, lam)), np.asarray(K_tilde(R))
-    return _out((C2_0 - K / alpha) * np.exp(-alpha * tau1) + K / alpha)
+    alpha, offset = _decay_rate_and_offset(R, lam)
+    return _out((C2_0 - offset) * np.exp(-alpha * tau1) + offset)
+
+
+def _threshold_speed(R: ArrayLike, lam: ArrayLike) -> Array:
+    """-D1 C̃ of (97) at C̃_min, α̃ C̃_min - K̃: the slope of (103) and (109); 0 only at R = 0."""
+    return np.asarray(alpha_tilde(R, lam)) * np.asarray(C2_min(R)) - np.asarray(K_tilde(R))
 
 
 def decay_linear(tau1: ArrayLike, C2_0: ArrayLike, R: ArrayLike, lam: ArrayLike) -> Array | float:
     """C̃_app(τ1) = -(α̃ C̃_min - K̃) τ1 + C̃_0 (103, corrected sign: ERRATA 7), near C̃_min."""
     tau1, C2_0 = _array("tau1", tau1), _array("C2_0", C2_0, 0.0)
-    rate = np.asarray(alpha_tilde(R, lam)) * np.asarray(C2_min(R)) - np.asarray(K_tilde(R))
-    return _out(C2_0 - rate * tau1)
+    return _out(C2_0 - _threshold_speed(R, lam) * tau1)
 
 
 def _active_decay_rhs(C2: float, R: float, lam: float) -> float:
@@ -464,19 +485,22 @@ def _solve_active_decay(C2_0: float, R: float, lam: float, tau1_end: float, **op
 def active_phase_end(C2_0: float, R: float, lam: float) -> float:
     """Slow time τ1 at which the free decay (97) from C̃_0 reaches C̃_min (scalar).
 
-    The flow speed at C̃_min is α̃ C̃_min - K̃ > 0, so the threshold is reached in finite time,
-    bounded by the linear estimate (C̃_0 - C̃_min)/(α̃ C̃_min - K̃).
+    For R > 0 the flow speed at C̃_min is α̃ C̃_min - K̃ > 0, so the threshold is reached in
+    finite time, bounded by the linear estimate (C̃_0 - C̃_min)/(α̃ C̃_min - K̃). For R = 0
+    (elastic impacts, r = 1) C̃_min = 0 and (97) is D1 C̃ = -λ C̃: the result is inf.
     """
     C2_0 = _check_active_start(C2_0, R)
     c2_min = float(C2_min(R))
     if C2_0 == c2_min:
         return 0.0
+    rate = float(_threshold_speed(R, lam))
+    if rate <= 0.0:
+        return math.inf
 
     def reaches_threshold(_t, y):
         return y[0] - c2_min
 
     reaches_threshold.terminal = True
-    rate = float(alpha_tilde(R, lam) * c2_min - K_tilde(R))
     bound = (C2_0 - c2_min) / rate
     solution = _solve_active_decay(C2_0, R, lam, 2.0 * bound, events=reaches_threshold)
     return float(solution.t_events[0][0])
@@ -516,8 +540,7 @@ def q1_approx_linear(t, q10, gamma, b, R, lam, eps, omega0) -> Array | float:
     (108). The linear envelope reaches zero in finite time; after that q1,app = 0.
     """
     t, q10, gamma = np.asarray(t, float), np.asarray(q10, float), np.asarray(gamma, float)
-    rate = np.asarray(alpha_tilde(R, lam)) * np.asarray(C2_min(R)) - np.asarray(K_tilde(R))
-    squared = -(b**2) * rate * eps * omega0 * t + (q10 / np.sin(gamma)) ** 2
+    squared = -(b**2) * _threshold_speed(R, lam) * eps * omega0 * t + (q10 / np.sin(gamma)) ** 2
     return _out(_envelope(squared) * np.sin(omega0 * t + gamma))
 
 
@@ -527,8 +550,8 @@ def q1_approx_exponential(t, q10, gamma, b, R, lam, eps, omega0) -> Array | floa
     sqrt(((q10/sin γ)² - K̃ b²/α̃) e^{-α̃ ε ω0 t} + K̃ b²/α̃) sin(ω0 t + γ) = b sqrt((101)) sin(...).
     """
     t, q10, gamma = np.asarray(t, float), np.asarray(q10, float), np.asarray(gamma, float)
-    alpha, K = np.asarray(alpha_tilde(R, lam)), np.asarray(K_tilde(R))
-    offset = K * b**2 / alpha
+    alpha, offset = _decay_rate_and_offset(R, lam)
+    offset = offset * b**2
     squared = ((q10 / np.sin(gamma)) ** 2 - offset) * np.exp(-alpha * eps * omega0 * t) + offset
     return _out(_envelope(squared) * np.sin(omega0 * t + gamma))
 
