@@ -90,6 +90,15 @@ def test_r03_free_decay_ends_in_sticking_then_separates():
     samples = probe.advance_to(inside[-1], inside)
     np.testing.assert_allclose(samples.q1 - samples.q2, stick.wall * rig.b, rtol=1e-14)
     np.testing.assert_allclose(samples.q1_dot, samples.q2_dot, rtol=0, atol=1e-15)
+    # the pair M + m moves under F = k (e - q1) + c (e' - q1') (e = 0 here); the wall pushes
+    # the particle with m F / (M + m), which must point into the cavity while sticking ...
+    force = -rig.k * samples.q1 - rig.c * samples.q1_dot
+    assert np.all(stick.wall * force > 0.0)
+    # ... and vanish at the separation, where it would start to pull
+    probe.advance_to(separation.t)
+    at_separation = probe.state
+    force = -rig.k * at_separation.q1 - rig.c * at_separation.q1_dot
+    assert abs(force) <= 1e-12 * rig.k * rig.b
 
 
 def test_zeno_cascade_is_summed_to_its_geometric_accumulation_point():

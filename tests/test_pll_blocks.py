@@ -184,3 +184,35 @@ def test_modulation_detector_ignores_relaxation_and_flags_modulation():
     # peak-to-peak 0.2 around 0.5: 1.6 cycles in the window travel 0.64 up and down, the net
     # change is at most 0.2, so the index lies in [(0.64 - 0.2)/1.0, 0.64/1.0] (sampling: -1 %)
     assert 0.43 < modulated.index < 0.64
+
+
+@pytest.mark.parametrize("phase_reference", ["displacement", "force"])
+@pytest.mark.parametrize("detector", ["phasor", "product", "product_normalized"])
+def test_the_loops_error_signal_has_the_sign_and_gain_of_83(detector, phase_reference):
+    """v lagging the phase reference by pi/2 + phi: the measured phase error is phi and the
+    detector output averages to -(1/2) eps G C sin(phi) (raw 83, ERRATA 10), or to -(1/2) sin(phi)
+    for the normalized detectors (DETECTOR_GAIN)."""
+    from vines_msgs_py.params import TABLE1
+    from vines_pll_node.config import PLLConfig
+    from vines_pll_node.pll import PhaseLockedLoop
+
+    rig, G, C, phi = TABLE1, 1.1, 0.45, 0.2
+    config = PLLConfig(detector=detector, phase_reference=phase_reference)
+    pll = PhaseLockedLoop(rig, config, G)
+    Omega = pll.vco.Omega
+    beta = math.atan(rig.epsilon * rig.lam * Omega) if phase_reference == "force" else 0.0
+    outputs = []
+    for n in range(4000):
+        t = n * pll.Tc
+        theta = pll.vco.theta = Omega * rig.omega0 * t
+        response = theta + beta - math.pi / 2 - phi
+        outputs.append(pll._measure(t, C * math.sin(response), C * Omega * math.cos(response)))
+        if n > 20:  # past the first VCO period of the phasor's window
+            assert pll.phase_error == pytest.approx(phi, abs=1e-12)
+            assert pll.amplitude == pytest.approx(C, rel=1e-12)
+    # (83) with the reference e~ or the force e~ + eps lam e~' (amplitude eps G / cos(beta))
+    gain = 0.5 * rig.epsilon * G * C / math.cos(beta) if detector == "product" else 0.5
+    averaged = outputs[100:]
+    # the 2 Omega term (amplitude = gain) sums to at most gain / sin(Omega dtau) over the samples
+    ripple = gain / (len(averaged) * math.sin(Omega * rig.omega0 * pll.Tc))
+    assert np.mean(averaged) == pytest.approx(-gain * math.sin(phi), abs=ripple)

@@ -72,7 +72,9 @@ def test_locked_lag_measured_from_the_samples_is_a_quarter_period(default_run):
 
 
 def test_settled_state_is_near_the_phase_resonance_of_64_66(tight_runs):
-    """First-order theory: C~ about 10 % low, sigma a few hundredths low (docs/pll.md)."""
+    """Within the first-order error of the analysis, the measured point lies above the theory:
+    measured (docs/pll.md) C~ 0.20074 against 0.18194 (+10.3 %), sigma_c -1.13935 against
+    -1.18171 (+0.042), and sigma(66) at the measured C~ -1.15187 (+0.0125)."""
     settle = tight_runs["displacement"].event("settle")
     C2_theory = float(theory.resonance_amplitude(1.1, RIG.R, RIG.lam, "right"))
     sigma_theory = float(theory.backbone_sigma(C2_theory, RIG.R, "right"))

@@ -10,6 +10,8 @@ import pytest
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1
 from vines_pll_node.config import PLLConfig, parse_pll_section
+from vines_pll_node.pll import PhaseLockedLoop
+from vines_rig_sim.events import PlantState
 
 
 def test_empty_section_is_the_default_preset():
@@ -49,6 +51,8 @@ def test_every_field_is_a_valid_key():
         ({"K_I": float("nan")}, ["pll.K_I", "finite"]),
         ({"initial_phase": "zero"}, ["pll.initial_phase", "number"]),
         ({"existence_check": "yes"}, ["pll.existence_check", "true or false"]),
+        ({"preset": [1]}, ["pll.preset", "table2"]),  # unhashable YAML value from --set
+        ({"lock_periods": float("inf")}, ["pll.lock_periods", "integer"]),
     ],
 )
 def test_bad_settings_name_the_key_and_the_allowed_range(mapping, words):
@@ -61,3 +65,18 @@ def test_bad_settings_name_the_key_and_the_allowed_range(mapping, words):
 def test_config_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         PLLConfig().K_p = 1.0  # type: ignore[misc]
+
+
+def test_the_loop_itself_refuses_a_control_rate_that_does_not_resolve_the_rig():
+    """A config built directly (not through a scene) is checked against the rig too."""
+    fast_rig = dataclasses.replace(TABLE1, k=100.0 * TABLE1.k)  # f0 = 88 Hz: 100 Hz is too slow
+    with pytest.raises(VinesError, match=r"pll\.control_rate"):
+        PhaseLockedLoop(fast_rig, PLLConfig(), 1.1)
+
+
+def test_steps_out_of_order_are_a_clear_error():
+    pll = PhaseLockedLoop(TABLE1, PLLConfig(), 1.1)
+    state = PlantState(*TABLE1.from_normalized_state(1.3501, -0.6667, 0.0602, 0.0602))
+    pll.step(0, state)
+    with pytest.raises(VinesError, match="consecutive"):
+        pll.step(2, state)

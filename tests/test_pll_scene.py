@@ -84,9 +84,10 @@ def test_cannot_lock_scene_reports_it_and_stops(tmp_path):
     assert summary["duration"] < 1.0  # switched off at the first zero crossing, then stopped
 
 
-def test_duration_is_the_hard_bound(tmp_path):
-    summary = run_scene(load_scene("paper_experiment", ["duration=3.0", *SHORT]), tmp_path)
-    assert summary["duration"] == pytest.approx(3.0, abs=1e-12)
+@pytest.mark.parametrize("duration", [3.0, 3.005])  # on and between control instants
+def test_duration_is_the_hard_bound(tmp_path, duration):
+    summary = run_scene(load_scene("paper_experiment", [f"duration={duration}", *SHORT]), tmp_path)
+    assert summary["duration"] == pytest.approx(duration, abs=1e-12)
     assert summary["pll"]["stop_reason"] == "duration" and "settle_time_s" not in summary["pll"]
 
 

@@ -1,7 +1,10 @@
 """Scene files: shipped scenes, validation errors naming the key, --set overrides."""
 
+import re
+
 import pytest
 
+from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1
 from vines_rig_sim.scene import SceneError, load_scene, parse_scene, resolve_scene, shipped_scenes
 
@@ -52,6 +55,8 @@ def test_overrides_set_nested_keys_and_values_parse_as_yaml():
         ({"duration": 1.0, "excitation": {"mode": "fixed", "G": 1, "Omega": 1, "f": 2}}, "f"),
         ({"duration": 1.0, "output": {"rate": 1}}, "rate"),
         ({"duration": 1.0, "excitation": {"mode": "chirp"}}, "excitation.mode"),
+        ({"duration": 1.0, "excitation": {"mode": [1]}}, "excitation.mode"),
+        ({"duration": 1.0, "excitation": {"mode": "pll", "G": 0.0}}, "excitation.G"),
         ({"duration": 1.0, "excitation": {"mode": "fixed", "G": 1.0}}, "excitation.Omega"),
         ({"duration": -1.0}, "duration"),
         ({}, "duration"),
@@ -63,9 +68,9 @@ def test_overrides_set_nested_keys_and_values_parse_as_yaml():
     ],
 )
 def test_bad_scenes_name_the_key(document, key):
-    with pytest.raises(Exception, match=key.replace("[", r"\[").replace("]", r"\]")) as info:
+    """Each is a VinesError (the CLI prints it without a traceback) naming the key."""
+    with pytest.raises(VinesError, match=re.escape(key)):
         parse_scene(document)
-    assert isinstance(info.value, SceneError) or "ParameterError" in type(info.value).__name__
 
 
 def test_unknown_scene_name_lists_the_shipped_ones():
@@ -88,7 +93,7 @@ def test_bad_override_syntax_is_an_error(tmp_path):
 def test_pll_mode_validates_the_pll_section_through_the_pll_package():
     pytest.importorskip("vines_pll_node.config")
     document = {"duration": 1.0, "excitation": {"mode": "pll", "G": 1.1}, "pll": {"gain": 1}}
-    with pytest.raises(Exception, match="gain"):
+    with pytest.raises(VinesError, match="gain"):
         parse_scene(document)
     document["pll"] = {}
     scene = parse_scene(document)

@@ -128,3 +128,15 @@ def test_progress_is_shown_only_on_a_tty():
     show(2.5, 5.0)
     show(5.0, 5.0)
     assert " 50.0%" in stream.getvalue() and stream.getvalue().endswith("100.0% of 5 s\n")
+
+
+def test_unusable_output_directory_and_unreadable_scene_are_clear_errors(tmp_path, capsys):
+    not_a_directory = tmp_path / "file"
+    not_a_directory.write_text("")
+    assert main(["simulate", "free_decay_fig9", "--out", str(not_a_directory)]) == 2
+    assert "output directory" in capsys.readouterr().err
+    binary = tmp_path / "scene.yaml"
+    binary.write_bytes(b"\xff\xfe\x00")
+    assert main(["simulate", str(binary), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "cannot read scene" in err and "Traceback" not in err

@@ -128,9 +128,7 @@ def _number(name: str, value: Any) -> float:
 def _validate(spec: _Spec, value: Any) -> Any:
     name = spec.name
     if spec.kind == "preset":
-        if value not in PRESETS:
-            raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {value!r}")
-        return value
+        return _check_preset(value)
     if spec.kind == "choice":
         if value not in spec.choices:
             allowed = ", ".join(spec.choices)
@@ -143,9 +141,8 @@ def _validate(spec: _Spec, value: Any) -> Any:
     if spec.kind == "phase":
         return value if value == "aligned" else _number(name, value)
     if spec.kind == "count":
-        if isinstance(value, bool) or not isinstance(value, int | float) or value != int(value):
-            raise PLLConfigError(f"pll.{name} must be an integer >= 1, got {value!r}")
-        if value < 1:
+        integral = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+        if isinstance(value, bool) or not integral or value < 1:
             raise PLLConfigError(f"pll.{name} must be an integer >= 1, got {value!r}")
         return int(value)
     number = _number(name, value)
@@ -163,11 +160,15 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named gain sets: "default" (docs/pll.md) and the paper's Table 2."""
 
 
+def _check_preset(name: Any) -> str:
+    if not isinstance(name, str) or name not in PRESETS:
+        raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {name!r}")
+    return name
+
+
 def preset(name: str, **overrides: Any) -> PLLConfig:
     """The named preset with optional field overrides."""
-    if name not in PRESETS:
-        raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {name!r}")
-    return PLLConfig(preset=name, **{**PRESETS[name], **overrides})
+    return PLLConfig(preset=_check_preset(name), **{**PRESETS[name], **overrides})
 
 
 def parse_pll_section(mapping: dict[str, Any] | None, rig: RigParameters) -> PLLConfig:
@@ -184,13 +185,19 @@ def parse_pll_section(mapping: dict[str, Any] | None, rig: RigParameters) -> PLL
             f"unknown pll key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}"
         )
     config = preset(mapping.pop("preset", "default"), **mapping)
+    check_control_rate(config, rig)
+    return config
+
+
+def check_control_rate(config: PLLConfig, rig: RigParameters) -> None:
+    """The control rate must resolve the linear period of ``rig``: at least 8 steps per period
+    (the phasor detector needs VCO phase steps well below pi)."""
     linear_frequency = rig.omega0 / (2.0 * math.pi)
     if config.control_rate < 8.0 * linear_frequency:
         raise PLLConfigError(
             f"pll.control_rate must be >= {8.0 * linear_frequency:.4g} Hz (8 steps per linear "
             f"period of this rig), got {config.control_rate}"
         )
-    return config
 
 
 def replace(config: PLLConfig, **changes: Any) -> PLLConfig:

@@ -102,7 +102,6 @@ def run_closed_loop(
     end = EndOfScene(rig, pll_config, t_limit, last_impact=t0)
     report_every = max(1, int(0.01 * duration / pll.Tc))
     n = steps = 0
-    reason = "duration"
     while True:
         t_n = pll.control_time(n)
         t_stop = min(t_n, t_limit)
@@ -112,7 +111,8 @@ def run_closed_loop(
         new_events = plant.pop_events()
         events.extend(new_events)
         end.observe(new_events)
-        if t_n > t_limit:
+        if t_n > t_limit:  # t_limit lies between control instants: the plant stopped there
+            reason = "duration"
             break
         driving = t_n < pll.release_time
         for segment in pll.step(n, plant.state):
@@ -226,8 +226,7 @@ def run_pll_scene(scene, out_dir: str | Path, progress: simulate.Progress | None
     events.csv holds the plant's events and the PLL's (lock, lock_lost, settle, release,
     cannot_lock) in time order; summary.json adds a ``pll`` section with the settled state.
     """
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = simulate.output_directory(out_dir)
     rig, config, G = scene.rig, scene.pll, scene.excitation.G
     result = run_closed_loop(
         rig, scene.initial_state, config, G, scene.duration, scene.sample_rate, progress, scene.t0
@@ -237,29 +236,17 @@ def run_pll_scene(scene, out_dir: str | Path, progress: simulate.Progress | None
     simulate.write_impacts_csv(out_dir / "impacts.csv", result.plant_events)
     simulate.write_events_csv(out_dir / "events.csv", events)
     write_pll_csv(out_dir / "pll.csv", result.pll_rows)
-    simulated = result.t_end - scene.t0
-    summary = {
-        "scene": scene.source,
-        "description": scene.description,
-        "mode": "pll",
-        "rig": rig.as_dict(),
-        "t0": scene.t0,
-        "duration": simulated,
-        "duration_limit": scene.duration,
-        "counts": {
-            **simulate.event_counts(result.plant_events),
-            "samples": len(result.samples),
-            "control_steps": result.control_steps,
-        },
-        "final_state": {
-            **simulate.state_summary(rig, result.t_end, result.final_state),
-            "phase": result.plant.phase,
-        },
-        "energy": {"initial": result.energy_initial, "final": result.plant.energy()},
-        "wall_time_s": result.wall_time_s,
-        "real_time_factor": simulated / result.wall_time_s if result.wall_time_s > 0 else None,
-        "pll": pll_summary(result, G),
+    counts = {
+        **simulate.event_counts(result.plant_events),
+        "samples": len(result.samples),
+        "control_steps": result.control_steps,
     }
+    simulated = result.t_end - scene.t0
+    summary = simulate.run_summary(
+        scene, result.plant, result.energy_initial, counts, simulated, result.wall_time_s
+    )
+    summary["duration_limit"] = scene.duration
+    summary["pll"] = pll_summary(result, G)
     simulate.write_summary(out_dir / "summary.json", summary)
     return summary
 

@@ -15,6 +15,7 @@ switched off the same way. docs/pll.md explains the design.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from scipy.optimize import minimize_scalar
 
 from vines_decay_analyzer import theory
+from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import RigParameters
 from vines_pll_node.blocks import (
     TWO_PI,
@@ -35,7 +37,7 @@ from vines_pll_node.blocks import (
     product_detector,
     wrap_phase,
 )
-from vines_pll_node.config import PLLConfig, PLLConfigError
+from vines_pll_node.config import PLLConfig, PLLConfigError, check_control_rate
 from vines_rig_sim.events import PlantState
 from vines_rig_sim.excitation import ExcitationSegment
 
@@ -44,6 +46,10 @@ OMEGA_RANGE = (0.5, 1.5)
 
 DETECTOR_GAIN = 0.5
 """Small-signal gain of the normalized detectors: e = -(1/2) sin(phase error), as (83)/(eps G C)."""
+
+
+class PLLError(VinesError, ValueError):
+    """The PLL was driven out of its contract (e.g. control steps not consecutive)."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +98,7 @@ class PhaseLockedLoop:
     """
 
     def __init__(self, rig: RigParameters, config: PLLConfig, G: float, t0: float = 0.0) -> None:
+        check_control_rate(config, rig)
         self.rig = rig
         self.config = config
         self.t0 = float(t0)
@@ -185,7 +192,7 @@ class PhaseLockedLoop:
     def step(self, n: int, state: PlantState) -> list[ExcitationSegment]:
         """Control step n with the plant state at t_n; the segments that hold from t_n on."""
         if n != self._n + 1:
-            raise ValueError(f"PLL steps must be consecutive: expected n = {self._n + 1}, got {n}")
+            raise PLLError(f"PLL steps must be consecutive: expected n = {self._n + 1}, got {n}")
         t_prev, t = self.t, self.control_time(n)
         self._n, self.t = n, t
         if not self.active:
@@ -326,6 +333,7 @@ class PhaseLockedLoop:
         self.events.append(PLLEvent(kind, t, self.vco.theta, *values, reason))
 
 
+@functools.lru_cache(maxsize=32)  # pure in the (frozen) rig; every PLL construction needs it
 def existence_bound(rig: RigParameters) -> tuple[float, float]:
     """Smallest G with a phase resonance (63)-(64) on the right branch of the SIM, and its sigma.
 
@@ -338,6 +346,8 @@ def existence_bound(rig: RigParameters) -> tuple[float, float]:
 
     def forcing(B: float) -> float:
         C2 = float(theory.sim_C2(B, R))
+        if C2 <= 0.0:  # the SIM touches C~ = 0 at B_min only for R = 0 (r = 1): G -> 0 there
+            return math.inf
         return (lam * C2 + 4.0 / math.pi * R * B * B) / math.sqrt(C2)
 
     grid = [b_min * (1.0 + 0.01 * k) for k in range(301)]

@@ -12,6 +12,7 @@ Each phase has an absolute origin ``t0`` (float64) and evaluates its flow in s =
 from __future__ import annotations
 
 import cmath
+import functools
 
 import numpy as np
 
@@ -80,12 +81,20 @@ State = tuple[float, float, float, float]
 
 
 class Drives:
-    """The :class:`Drive` of free flight (mass M) and of sticking (M + m) under one segment."""
+    """The :class:`Drive` of free flight (mass M) and of sticking (M + m) under one segment.
+
+    The sticking one is built on first use: under a PLL there is one segment per control step,
+    and most of them never see the particle stick.
+    """
 
     def __init__(self, rig: RigParameters, segment: ExcitationSegment) -> None:
-        self.segment = segment
+        self.rig, self.segment = rig, segment
         self.free = Drive(rig.M, rig.c, rig.k, segment.amplitude, segment.omega)
-        self.stick = Drive(rig.M + rig.m, rig.c, rig.k, segment.amplitude, segment.omega)
+
+    @functools.cached_property
+    def stick(self) -> Drive:
+        rig, segment = self.rig, self.segment
+        return Drive(rig.M + rig.m, rig.c, rig.k, segment.amplitude, segment.omega)
 
 
 class FreeFlight:
@@ -153,7 +162,9 @@ class Cascade(Sticking):
 
     kind = "cascade"
 
-    def __init__(self, drives, b, t0, state, wall: int, duration: float) -> None:
+    def __init__(
+        self, drives: Drives, b: float, t0: float, state: State, wall: int, duration: float
+    ) -> None:
         super().__init__(drives, b, t0, state, wall)
         self.duration = duration
 

@@ -262,7 +262,7 @@ class ImpactPlant:
         q1, q1_dot, _, q2_dot = state
         return (q1, q1_dot, q1 - wall * self.rig.b, q2_dot)
 
-    def _begin_motion(self, t: float, state: State, budget: Budget):
+    def _begin_motion(self, t: float, state: State, budget: Budget) -> FreeFlight | Sticking:
         """The phase that starts from a free ``state`` (touching a wall or not) at ``t``."""
         u = state[0] - state[2]
         if self.rig.b - abs(u) > CONTACT_TOLERANCE * self.rig.b:
@@ -272,7 +272,7 @@ class ImpactPlant:
 
     def _leave_wall(
         self, t: float, state: State, wall: int, budget: Budget, separating: bool = False
-    ):
+    ) -> FreeFlight | Sticking:
         """Impact if approaching, then free flight, Zeno cascade or sticking (contact.departure)."""
         rig = self.rig
         if wall * (state[1] - state[3]) > 0.0:  # still approaching the wall
@@ -280,7 +280,7 @@ class ImpactPlant:
         flight = FreeFlight(self._drives, rig.b, t, state)
         gap_rate = max(-wall * (state[1] - state[3]), 0.0)
         kind, s = departure(flight.flow, wall, gap_rate, rig.r, rig.b, separating)
-        if kind == "free" or separating:
+        if kind == "free" or separating:  # never re-stick at the separation instant itself
             flight.search.start_on_wall(wall, s if kind == "free" else 0.0)
             return flight
         merged = self._merge(state, wall)

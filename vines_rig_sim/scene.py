@@ -167,6 +167,8 @@ def load_scene(name_or_path: str | Path, overrides: list[str] | tuple[str, ...] 
         document = yaml.safe_load(path.read_text())
     except yaml.YAMLError as exc:
         raise SceneError(f"scene {path} is not valid YAML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SceneError(f"cannot read scene {path}: {exc}") from None
     if document is None:
         document = {}
     if not isinstance(document, dict):
@@ -257,14 +259,15 @@ def _parse_excitation(section: Any) -> ExcitationSpec:
         return ExcitationSpec("free")
     section = _mapping(section, "excitation")
     mode = section.get("mode")
-    if mode not in EXCITATION_KEYS:
+    if not isinstance(mode, str) or mode not in EXCITATION_KEYS:
         raise SceneError(
             f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {mode!r}"
         )
     _check_keys(section, EXCITATION_KEYS[mode], f"excitation (mode {mode})")
     if mode == "free":
         return ExcitationSpec("free")
-    G = _number(section.get("G"), "excitation.G", minimum=0.0)
+    # the PLL's level must be > 0 (it sets the loop's amplitude); fixed forcing may be zero
+    G = _number(section.get("G"), "excitation.G", minimum=0.0, strict=mode == "pll")
     if mode == "pll":
         return ExcitationSpec("pll", G=G)
     Omega = _number(section.get("Omega"), "excitation.Omega", minimum=0.0, strict=True)

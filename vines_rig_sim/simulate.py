@@ -127,15 +127,50 @@ def state_summary(rig: RigParameters, t: float, state: PlantState) -> dict:
 
 
 def event_counts(events: Iterable[PlantEvent]) -> dict[str, int]:
+    """Number of plant events of each type."""
     counts = Counter(e.type for e in events)
     return {kind: counts.get(kind, 0) for kind in ("impact", "stick", "separation", "excitation")}
 
 
+def run_summary(
+    scene: Scene,
+    plant: ImpactPlant,
+    energy_initial: float,
+    counts: dict[str, int],
+    simulated: float,
+    wall_time_s: float,
+) -> dict:
+    """The summary.json fields every headless run has (the PLL run adds its own)."""
+    rig = scene.rig
+    return {
+        "scene": scene.source,
+        "description": scene.description,
+        "mode": scene.excitation.mode,
+        "rig": rig.as_dict(),
+        "t0": scene.t0,
+        "duration": simulated,
+        "counts": counts,
+        "final_state": {**state_summary(rig, plant.t, plant.state), "phase": plant.phase},
+        "energy": {"initial": energy_initial, "final": plant.energy()},
+        "wall_time_s": wall_time_s,
+        "real_time_factor": simulated / wall_time_s if wall_time_s > 0 else None,
+    }
+
+
 # --- running ---
+def output_directory(out_dir: str | Path) -> Path:
+    """``out_dir``, created if needed (a SimulateError if that is impossible)."""
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SimulateError(f"cannot use {str(out_dir)!r} as output directory: {exc}") from None
+    return out_dir
+
+
 def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = None) -> dict:
     """Run ``scene`` headless, write the output files into ``out_dir``, return the summary."""
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
+    out_dir = output_directory(out_dir)
     if scene.excitation.mode == "pll":
         try:
             from vines_pll_node.loop import run_pll_scene
@@ -166,19 +201,8 @@ def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = Non
     write_samples_csv(out_dir / "samples.csv", rig, samples)
     write_impacts_csv(out_dir / "impacts.csv", events)
     write_events_csv(out_dir / "events.csv", events)
-    summary = {
-        "scene": scene.source,
-        "description": scene.description,
-        "mode": scene.excitation.mode,
-        "rig": rig.as_dict(),
-        "t0": scene.t0,
-        "duration": scene.duration,
-        "counts": {**event_counts(events), "samples": len(samples)},
-        "final_state": {**state_summary(rig, plant.t, plant.state), "phase": plant.phase},
-        "energy": {"initial": energy_initial, "final": plant.energy()},
-        "wall_time_s": wall_time,
-        "real_time_factor": scene.duration / wall_time if wall_time > 0 else None,
-    }
+    counts = {**event_counts(events), "samples": len(samples)}
+    summary = run_summary(scene, plant, energy_initial, counts, scene.duration, wall_time)
     write_summary(out_dir / "summary.json", summary)
     return summary
 
