@@ -1,6 +1,7 @@
 """Shared fixtures: an isolated ROS 2 world per test, and checks for leftovers.
 
-``ros`` gives each test its own rclpy Context on its own domain id with one executor
+``ros`` gives each test its own rclpy Context on its own domain id (reserved machine-wide,
+``ros_env.reserve_domain_id``: concurrent test sessions never share one) with one executor
 (SingleThreadedExecutor by default, ``@pytest.mark.parametrize("ros", ["events"],
 indirect=True)`` for an EventsExecutor), spun only with finite timeouts, and tears it all
 down. The DDS environment (localhost discovery, the vines Fast DDS profile) is set for the
@@ -9,6 +10,7 @@ whole session before any rclpy.init, and inherited by child processes.
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import os
 import subprocess
@@ -22,7 +24,7 @@ from hypothesis import settings
 from vines_msgs_py.ros_env import (
     apply_ros_environment,
     orphan_shm_ports,
-    pick_domain_id,
+    reserve_domain_id,
     spin_until,
 )
 
@@ -83,21 +85,24 @@ def ros(request):
     from vines_msgs_py.ros_env import make_executor
 
     kind = getattr(request, "param", "single")
+    reservation = reserve_domain_id()  # no other test or run on this machine shares it
     context = rclpy.Context()
-    domain_id = pick_domain_id()
-    rclpy.init(context=context, domain_id=domain_id)
-    world = RosWorld(context, domain_id, make_executor(context, kind))
+    rclpy.init(context=context, domain_id=reservation.domain_id)
+    world = RosWorld(context, reservation.domain_id, make_executor(context, kind))
     try:
         yield world
     finally:
-        for node in reversed(world.nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            world.executor.remove_node(node)
-            node.destroy_node()
-        world.executor.shutdown(timeout_sec=1.0)
-        rclpy.shutdown(context=context)
+        try:
+            for node in reversed(world.nodes):
+                close = getattr(node, "close", None)
+                if close is not None:
+                    close()
+                world.executor.remove_node(node)
+                node.destroy_node()
+            world.executor.shutdown(timeout_sec=1.0)
+        finally:
+            rclpy.shutdown(context=context)
+            reservation.release()
 
 
 def zombie_shm_segments() -> set[str]:
@@ -136,6 +141,16 @@ def no_shm_leftovers():
 def vines_command(*args: str) -> list[str]:
     """``python -m vines_cli ARGS`` with the venv's interpreter."""
     return [sys.executable, "-m", "vines_cli", *args]
+
+
+def kill_session(session_id: int) -> None:
+    """SIGKILL every live process of a session (a test's clean-up after a failure: children
+    of ``vines run --processes`` run in their own process groups, not in its group)."""
+    import signal
+
+    for pid in processes_in_session(session_id):
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
 
 
 def processes_in_session(session_id: int) -> list[int]:

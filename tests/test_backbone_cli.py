@@ -48,6 +48,16 @@ def foreign_bag(path: Path) -> Path:
     return path
 
 
+def malformed_state_bag(path: Path) -> Path:
+    """A vines bag whose state samples have one position, not two (a foreign driver's bug)."""
+    from sensor_msgs.msg import JointState
+
+    description = topics.encode_description({"rig": TABLE1.as_dict(), "scene": {}})
+    bad = JointState(name=["primary", "particle"], position=[0.0], velocity=[0.0], effort=[0.0])
+    write_bag([(topics.DESCRIPTION, description), (topics.STATE, bad)], path)
+    return path
+
+
 @pytest.mark.parametrize(
     ("make_input", "message"),
     [
@@ -55,8 +65,9 @@ def foreign_bag(path: Path) -> Path:
         (lambda tmp: (tmp / "notes.txt", (tmp / "notes.txt").write_text("x"))[0], "not an MCAP"),
         (lambda tmp: foreign_bag(tmp / "foreign"), "none of the vines topics"),
         (lambda tmp: forced_run_bag(tmp / "forced"), "no release"),
+        (lambda tmp: malformed_state_bag(tmp / "malformed"), "does not follow"),
     ],
-    ids=["missing", "not-a-bag", "foreign-topics", "no-release"],
+    ids=["missing", "not-a-bag", "foreign-topics", "no-release", "malformed-state"],
 )
 def test_bad_input_is_one_clear_error(capsys, tmp_path, make_input, message):
     code, out, err = run_cli(capsys, "backbone", str(make_input(tmp_path)))

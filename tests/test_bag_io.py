@@ -123,6 +123,41 @@ def test_killed_writer_is_detected_and_salvaged(tmp_path):
     assert (n - recovered) * record <= 4096 + record  # at most the pending chunk is lost
 
 
+def test_salvage_of_a_file_torn_anywhere_recovers_every_complete_chunk(tmp_path):
+    """A writer can die in the middle of any record (a power cut, a full disk): salvage then
+    recovers exactly the messages of the chunks that lie wholly before the cut (their bytes
+    unchanged), or says there is none; never a traceback."""
+    from mcap.reader import make_reader
+    from mcap.records import Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    n = 400
+    write_states(tmp_path / "bag", n, chunk_bytes=2048)
+    mcap = tmp_path / "bag" / "bag.mcap"
+    data = mcap.read_bytes()
+    with mcap.open("rb") as stream:  # the complete file's own index: where each chunk ends
+        indexes = make_reader(stream).get_summary().chunk_indexes
+        ends = sorted(c.chunk_start_offset + c.chunk_length for c in indexes)
+        stream.seek(0)
+        chunks = [r for r in StreamReader(stream, emit_chunks=True).records if isinstance(r, Chunk)]
+    per_chunk = [sum(isinstance(r, Message) for r in breakup_chunk(c)) for c in chunks]
+    assert len(ends) == len(per_chunk) > 5 and sum(per_chunk) == n
+    expected = [state_bytes(k) for k in range(n)]
+    for i, cut in enumerate(range(8, len(data), len(data) // 61)):
+        torn = tmp_path / f"torn{i}"
+        torn.mkdir()
+        (torn / "bag.mcap").write_bytes(data[:cut])
+        complete = sum(count for end, count in zip(ends, per_chunk, strict=True) if end <= cut)
+        if complete == 0:
+            with pytest.raises(BagError, match="no complete message"):
+                salvage_bag(torn, tmp_path / f"out{i}")
+            continue
+        report = salvage_bag(torn, tmp_path / f"out{i}")
+        recovered = [m.data for m in read_raw_messages(tmp_path / f"out{i}")]
+        assert report.total == len(recovered) == complete, cut
+        assert recovered == expected[:complete], cut
+
+
 def test_open_bag_rejects_non_bags(tmp_path):
     with pytest.raises(BagError, match="no such bag"):
         open_bag(tmp_path / "missing")

@@ -15,7 +15,7 @@ from mcap_ros2.decoder import DecoderFactory
 
 from vines_decay_analyzer.bagio import open_bag
 from vines_msgs_py import topics
-from vines_msgs_py.ros_env import pick_domain_id
+from vines_msgs_py.ros_env import reserve_domain_id
 
 pytestmark = pytest.mark.ros
 
@@ -25,12 +25,13 @@ def recorded(tmp_path_factory):
     """``vines run --record`` of the paper's experiment, cut at 2 s (still locking)."""
     bag = tmp_path_factory.mktemp("lockstep") / "bag"
     argv = ["run", "--record", str(bag), "--json", "--set", "duration=2.0"]
-    proc = subprocess.run(
-        [sys.executable, "-m", "vines_cli", *argv, "--domain-id", str(pick_domain_id())],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    with reserve_domain_id() as domain:
+        proc = subprocess.run(
+            [sys.executable, "-m", "vines_cli", *argv, "--domain-id", str(domain.domain_id)],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
     assert proc.returncode == 0, proc.stderr
     return bag, json.loads(proc.stdout)["analyzer"]
 

@@ -70,6 +70,13 @@ class StatePublisher:
             assert time.monotonic() < deadline, "the analyzer never subscribed"
             time.sleep(0.02)
 
+    def wait_delivered(self, timeout: float) -> None:
+        """Every sample so far acknowledged by the analyzer's reader (reliable QoS)."""
+        from rclpy.duration import Duration
+
+        acked = self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9)))
+        assert acked, "the analyzer did not acknowledge the samples"
+
     def publish_for(self, seconds: float) -> None:
         start = time.monotonic()
         while (elapsed := time.monotonic() - start) < seconds:
@@ -92,27 +99,34 @@ def recorded_numbers(bag) -> list[int]:
     return [int(s.q1) for s in samples if s.base_force == TAG]
 
 
-def stop(proc: subprocess.Popen, sig: int) -> int:
+def stop(proc: subprocess.Popen, sig: int) -> tuple[int, str]:
+    """Send ``sig``; the exit code and the stderr (pipes drained, so the child never blocks
+    on a full pipe)."""
     proc.send_signal(sig)
     try:
-        return proc.wait(timeout=20)
+        _, err = proc.communicate(timeout=20)
+        return proc.returncode, err
     finally:
         if proc.poll() is None:
             proc.kill()
-            proc.wait()
+            proc.communicate()
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
 def test_stop_signal_mid_run_leaves_a_valid_complete_bag(ros, tmp_path, no_shm_leftovers, sig):
     bag = tmp_path / "bag"
     proc = start_analyzer(ros, bag)
-    publisher = StatePublisher(ros)
-    publisher.wait_matched(20.0)
-    publisher.publish_for(1.0)
-    before_quiet = publisher.sent
-    time.sleep(1.0)  # everything so far has arrived
-    publisher.publish_for(0.3)
-    assert stop(proc, sig) == 0, proc.stderr.read()
+    try:
+        publisher = StatePublisher(ros)
+        publisher.wait_matched(20.0)
+        publisher.publish_for(1.0)
+        before_quiet = publisher.sent
+        publisher.wait_delivered(20.0)
+        time.sleep(0.5)  # the analyzer's callbacks write what its reader acknowledged
+        publisher.publish_for(0.3)
+    finally:
+        code, err = stop(proc, sig)
+    assert code == 0, err
     assert (bag / "metadata.yaml").is_file()
     numbers = recorded_numbers(bag)
     assert numbers == list(range(len(numbers)))  # in order, no hole
@@ -126,9 +140,11 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
         publisher = StatePublisher(ros)
         publisher.wait_matched(20.0)
         publisher.publish_for(2.0)
+        publisher.wait_delivered(20.0)  # nothing left in flight in DDS when the kill comes
     finally:
-        assert stop(proc, signal.SIGKILL) == -signal.SIGKILL
+        code, _ = stop(proc, signal.SIGKILL)
         clean_dead_shared_memory()  # the SIGKILLed analyzer left its segments
+    assert code == -signal.SIGKILL
     with pytest.raises(BrokenBagError, match="vines bag salvage"):
         open_bag(bag)
     report = salvage_bag(bag, tmp_path / "salvaged")
@@ -137,7 +153,7 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
     assert numbers == list(range(len(numbers)))
     record = len(_state_cdr()) + MCAP_MESSAGE_OVERHEAD
     per_chunk = DEFAULT_CHUNK_BYTES // record + 1
-    in_flight = int(0.25 * RATE)  # published but not yet delivered when the kill came
+    in_flight = int(0.25 * RATE)  # acknowledged but not yet taken by a callback (generous)
     lost = publisher.sent - len(numbers)
     assert lost <= min(per_chunk, DEFAULT_FLUSH_PERIOD * RATE) + in_flight
 

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 
 import pytest
 
-from vines_cli.run import RunPlan, run_in_process, write_resolved_scene
+from vines_cli.run import RunPlan, plan_for_scene, run_in_process, write_resolved_scene
 from vines_msgs_py import topics
 from vines_pll_node.loop import run_closed_loop
 from vines_rig_sim.excitation import ExcitationSegment
@@ -31,12 +32,29 @@ def headless(scene):
     )
 
 
-def ros_run(ros, tmp_path, scene, **plan):
-    path = write_resolved_scene(scene, tmp_path)
-    nodes = ("plant", "pll") if scene.pll is not None else ("plant",)
-    return run_in_process(
-        RunPlan(path, nodes=nodes, **plan), context=ros.context, executor=ros.executor, timeout=60
-    )
+def cli_args(**overrides) -> argparse.Namespace:
+    """The ``vines run`` arguments plan_for_scene reads, with their defaults."""
+    values = {"record": None, "mode": "lockstep", "real_time_factor": 1.0}
+    return argparse.Namespace(**{**values, "watchdog_timeout": None, **overrides})
+
+
+def ros_run(ros, tmp_path, scene):
+    """``vines run`` in this test's ROS world: the nodes ``plan_for_scene`` chooses."""
+    plan = plan_for_scene(scene, write_resolved_scene(scene, tmp_path), cli_args())
+    return run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)
+
+
+def test_a_scene_starts_only_the_nodes_it_needs(tmp_path):
+    pll = load_scene("paper_experiment")
+    free = load_scene("paper_experiment", ["excitation={mode: free}", "pll="])
+    path = tmp_path / "scene.yaml"
+    assert plan_for_scene(pll, path, cli_args()).nodes == ("plant", "pll")
+    assert plan_for_scene(free, path, cli_args()).nodes == ("plant",)  # free decay: no PLL
+    recorded = plan_for_scene(free, path, cli_args(record=str(tmp_path / "bag")))
+    assert recorded.nodes == ("plant", "analyzer")
+    # without a recorder nobody waits for samples, so the plant serializes none
+    assert topics.STATE.name not in plan_for_scene(pll, path, cli_args()).wait_for("plant")
+    assert recorded.wait_for("plant")[topics.STATE.name] == 1
 
 
 @pytest.mark.parametrize("ros", ["events", "single"], indirect=True)
@@ -130,3 +148,6 @@ def test_free_decay_starts_no_pll_and_equals_the_headless_plant(ros, tmp_path):
     assert len(impacts) == len(expected) > 10
     assert [r.fields["t"] for r in impacts] == [e.t for e in expected]
     assert result.sim_time_s == scene.t0 + scene.duration
+    published = topics.published_counts(result.ends["plant"])
+    assert published[topics.CLOCK.name] == 0  # nobody follows /clock: none is built
+    assert published[topics.MEASUREMENT.name] == 0  # no controller: no lock-step token

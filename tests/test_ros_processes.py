@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import signal
 import subprocess
 import time
 
 import pytest
-from conftest import processes_in_session, vines_command
+from conftest import kill_session, processes_in_session, vines_command
 
 from vines_cli.run import RunPlan, RunResult, make_monitor, node_command, write_resolved_scene
 from vines_msgs_py.ros_env import clean_dead_shared_memory
@@ -38,7 +37,12 @@ def test_processes_lockstep_smoke(ros, no_shm_leftovers):
         text=True,
         start_new_session=True,
     )
-    out, err = proc.communicate(timeout=90)
+    try:
+        out, err = proc.communicate(timeout=90)
+        orphans = wait_gone(proc.pid)  # before the clean-up below could hide them
+    finally:
+        kill_session(proc.pid)  # nothing, unless it hung
+        proc.wait(timeout=10)
     assert proc.returncode == 0, err
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary["sim_time_s"] == 3.0  # 300 lock-step control intervals
@@ -47,10 +51,12 @@ def test_processes_lockstep_smoke(ros, no_shm_leftovers):
         scene.rig, scene.initial_state, scene.pll, scene.excitation.G, scene.duration
     )
     assert summary["impacts"] == sum(e.type == "impact" for e in reference.plant_events) > 0
-    assert wait_gone(proc.pid) == []
+    assert orphans == []
 
 
 def test_sigterm_stops_every_process_cleanly(ros, no_shm_leftovers):
+    result = RunResult()  # this test's monitor: it sees the run (same domain id) drive
+    ros.add(make_monitor(ros.context, result, None, watch_clock=False))
     proc = subprocess.Popen(
         vines_command("run", "--processes", "--mode", "realtime", "--set", "duration=60.0"),
         env=ros.env(),
@@ -60,19 +66,18 @@ def test_sigterm_stops_every_process_cleanly(ros, no_shm_leftovers):
         start_new_session=True,
     )
     try:
-        deadline = time.monotonic() + 30.0
-        while len(processes_in_session(proc.pid)) < 3 and time.monotonic() < deadline:
-            time.sleep(0.1)
+        # running: discovery done, the PLL drives the plant (~100 segments per second)
+        assert ros.spin_until(lambda: len(result.plant_events) > 50, 30.0), "never started"
         assert len(processes_in_session(proc.pid)) == 3  # vines run, plant, PLL
-        time.sleep(3.0)  # discovery done, running
         proc.send_signal(signal.SIGTERM)
         out, err = proc.communicate(timeout=30)
+        orphans = wait_gone(proc.pid)
     finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
+        kill_session(proc.pid)  # nothing, unless something hung
+        proc.wait(timeout=10)
     assert proc.returncode == 0, err
     assert "interrupted" in out
-    assert wait_gone(proc.pid) == []
+    assert orphans == []
 
 
 def test_killed_pll_trips_the_watchdog_and_drive_stops_at_zero_crossing(ros, tmp_path):

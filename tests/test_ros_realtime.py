@@ -26,6 +26,11 @@ def test_realtime_1khz_runs_in_wall_time_and_reports_late_ticks(ros, tmp_path):
     assert late.fields["tolerance"] == TICK
     assert 0.0 <= late.fields["lateness_p50"] <= late.fields["lateness_p99"]
     assert late.fields["lateness_p99"] <= late.fields["lateness_max"]
+    # the count is that of the lateness distribution: none late iff the worst is in time,
+    # and at most 1 % (+1) late when the 99th percentile is within the tolerance
+    assert (late.fields["count"] == 0) == (late.fields["lateness_max"] <= TICK)
+    if late.fields["lateness_p99"] <= TICK:
+        assert late.fields["count"] <= 0.01 * late.fields["ticks"] + 1
     # plant time follows wall time: never ahead of it, not far behind on a loaded machine
     assert result.sim_time_s == DURATION
     assert DURATION <= result.plant_wall_time_s + TICK

@@ -25,7 +25,12 @@ from pathlib import Path
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.ros_env import format_wait_for, pick_domain_id, ros_environment
+from vines_msgs_py.ros_env import (
+    format_wait_for,
+    pick_domain_id,
+    reserve_domain_id,
+    ros_environment,
+)
 
 MODES = ("lockstep", "realtime")
 NODE_CLASSES = {
@@ -317,10 +322,10 @@ def run_in_process(
         if not spin_until(executor, done, timeout, BATCH_S):
             raise RunError(f"the run did not finish within {timeout} s of wall time")
         result.wall_time_s = time.perf_counter() - start
-        spin_until(executor, lambda: _expected_ends(plan) <= set(result.ends), 5.0)
         failed = {role: n.exit_code for role, n in nodes.items() if getattr(n, "exit_code", 0)}
         if failed:
             raise RunError(f"node(s) failed: {failed} (see the log above)")
+        spin_until(executor, lambda: _expected_ends(plan) <= set(result.ends), 5.0)
         if "analyzer" in nodes:
             result.analyzer_summary = nodes["analyzer"].summary()
     except KeyboardInterrupt:
@@ -479,7 +484,7 @@ def add_parser(subparsers) -> None:
     )  # fmt: skip
     parser.add_argument(
         "--domain-id", type=int, metavar="N",
-        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random one in 1-101)",
+        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random free one in 1-101)",
     )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run_command)
@@ -582,6 +587,10 @@ def run_command(args) -> int:
     domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None
     if domain_id is not None and not 0 < domain_id <= 232:
         raise RunError(f"the ROS domain id must lie in 1-232, got {domain_id}")
+    reservation = None
+    if domain_id is None:  # a random id no other vines run on this machine holds
+        reservation = reserve_domain_id()
+        domain_id = reservation.domain_id
     directory = Path(tempfile.mkdtemp(prefix="vines-run-"))
     progress = Progress()
     try:
@@ -601,6 +610,8 @@ def run_command(args) -> int:
     finally:
         progress.close()
         shutil.rmtree(directory, ignore_errors=True)
+        if reservation is not None:
+            reservation.release()
     summary = result.summary()
     if args.json:
         print(json.dumps(summary, allow_nan=True))

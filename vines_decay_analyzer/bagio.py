@@ -359,7 +359,7 @@ def read_run(path: str | Path) -> RunAssembler:
         try:
             for connection, _, data in reader.messages(connections=connections):
                 run.add(connection.topic, reader.deserialize(data, connection.msgtype))
-        except (ValueError, KeyError) as exc:
+        except (ValueError, KeyError, IndexError) as exc:  # a decode_* check failed
             raise BagError(
                 f"bag {path}: a message does not follow docs/interfaces.md: {exc}"
             ) from None

@@ -86,9 +86,9 @@ class AnalyzerNode(Node):
         return deserialize_message(data, MESSAGE_CLASSES[topic])
 
     def _on_event(self, topic: str, data: bytes) -> None:
-        record = topics.decode_record(self._decode(topic, data))
-        if record.kind != topics.END_EVENT:
+        if not topics.is_end_record(data):  # one event per control step: decode only the end
             return
+        record = topics.decode_record(self._decode(topic, data))
         self.recorder.expect_published(topics.published_counts(record))
         self._ended.add(topic)
         if self._end_deadline is None:

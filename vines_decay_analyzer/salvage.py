@@ -9,6 +9,7 @@ messages are rewritten, bytes unchanged and in stream order, into a new valid ba
 
 from __future__ import annotations
 
+import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -67,6 +68,12 @@ def _copy_stream(
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
     from rosbags.rosbag2.metadata import parse_qos
+    from zstandard import ZstdError
+
+    # A torn record: mcap's short reads surface as EndOfFile (McapError), struct.error on a
+    # cut length field, or ZstdError on a cut compressed chunk. A chunk's records are yielded
+    # only once the whole chunk decoded, so what was copied before the error is complete.
+    torn = (McapError, EOFError, ValueError, struct.error, ZstdError)
 
     schemas: dict[int, Schema] = {}
     connections: dict[int, Connection] = {}
@@ -91,7 +98,7 @@ def _copy_stream(
                     connection = connections[record.channel_id]
                     writer.write(connection, record.log_time, record.data)
                     report.messages[connection.topic] += 1
-        except (McapError, EOFError, ValueError):
+        except torn:
             report.unclosed_files.append(source.name)
 
 

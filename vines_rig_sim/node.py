@@ -140,6 +140,8 @@ class PlantNode(Node):
         self.t_limit = scene.t0 + scene.duration
         self.controlled = scene.pll is not None
         self.Tc = 1.0 / scene.pll.control_rate if self.controlled else self._tick_period()
+        if self.mode == "realtime":
+            self.tick, self.ticks_per_control = self._realtime_ticks()
         self.plant = ImpactPlant(self.rig, scene.initial_state, self.t0)
         for segment in scene.excitation_segments():
             self.plant.add_segment(segment)
@@ -252,10 +254,7 @@ class PlantNode(Node):
         t_n = self._control_time(self.n)
         self._measurement_sent = time.perf_counter()
         if self.measurement_pub.wanted:
-            state = self.plant.state
-            force = self._base_force(self.plant.segment, t_n, self.plant.excitation())
-            sample = topics.JointSample(t_n, state.q1, state.q1_dot, state.q2, state.q2_dot, force)
-            self.measurement_pub.publish(topics.encode_state(sample))
+            self.measurement_pub.publish(topics.encode_state(self._current_sample(t_n)))
 
     def _on_command(self, msg) -> None:
         if self.finished:
@@ -316,17 +315,22 @@ class PlantNode(Node):
         return self.stop_reason
 
     # --- real time ----------------------------------------------------------------------------
-    def _start_realtime(self) -> None:
+    def _realtime_ticks(self) -> tuple[float, int]:
+        """(tick period [s], ticks per control period), checked when the node is made."""
         tick = self._tick_period()
+        if not self.controlled:
+            return tick, 1
         ratio = self.Tc / tick
-        if self.controlled and abs(ratio - round(ratio)) > 1e-9:
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise PlantNodeError(
                 f"realtime mode: the control period 1/pll.control_rate = {self.Tc:.6g} s must "
                 f"be a whole multiple of the plant's tick_period {tick:g} s "
                 f"(pll.control_rate = {1.0 / tick:g}/N Hz)"
             )
-        self.ticks_per_control = max(1, round(ratio)) if self.controlled else 1
-        self.tick = tick
+        return tick, round(ratio)
+
+    def _start_realtime(self) -> None:
+        tick = self.tick
         tolerance = float(self.get_parameter("late_tolerance").value) or tick
         wall_period = tick / self.real_time_factor
         if self.controlled:
@@ -407,9 +411,16 @@ class PlantNode(Node):
         """k e + c e', the force the base applies to the primary (Eq. 1)."""
         return self.rig.k * e + self.rig.c * segment.rate(t)
 
+    def _current_sample(self, t: float) -> topics.JointSample:
+        """The plant's state now (``plant.t``), stamped ``t``."""
+        state = self.plant.state
+        force = self._base_force(self.plant.segment, t, self.plant.excitation())
+        return topics.JointSample(t, state.q1, state.q1_dot, state.q2, state.q2_dot, force)
+
     def _publish_samples(self, samples, segment_before, events) -> None:
-        switches = [ev.segment for ev in events if ev.type == "excitation"]
-        segment, pending = segment_before, list(switches)
+        pending = [ev.segment for ev in events if ev.type == "excitation"]
+        segment = segment_before
+        msg = topics.STATE.msg_class()()  # one message, refilled: publish() serializes at once
         for i in range(len(samples)):
             t = float(samples.t[i])
             while pending and pending[0].t_start <= t:
@@ -423,19 +434,14 @@ class PlantNode(Node):
                 float(samples.q2_dot[i]),
                 force,
             )
-            self.state_pub.publish(topics.encode_state(sample))
+            self.state_pub.publish(topics.encode_state(sample, msg))
 
     def _publish_samples_up_to(self, t: float) -> None:
         stop = int(np.searchsorted(self.sample_times, t, side="right"))
         if stop > self.next_sample:
             self.next_sample = stop
             if self.state_pub.wanted:
-                state = self.plant.state
-                force = self._base_force(self.plant.segment, t, self.plant.excitation())
-                sample = topics.JointSample(
-                    t, state.q1, state.q1_dot, state.q2, state.q2_dot, force
-                )
-                self.state_pub.publish(topics.encode_state(sample))
+                self.state_pub.publish(topics.encode_state(self._current_sample(t)))
 
     def _publish_events(self, events) -> None:
         for event in events:
