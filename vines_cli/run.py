@@ -531,7 +531,11 @@ def print_summary(summary: dict, stream=sys.stdout) -> None:
         print(
             f"PLL locked at t = {seconds(summary['lock_time'])} "
             f"(sigma_c = {summary['sigma_c_at_lock']:.4f}), "
-            f"released at t = {seconds(summary['release_time'])}",
+            + (
+                f"released at t = {seconds(summary['release_time'])}"
+                if summary["release_time"] is not None
+                else "not released before the scene's end (not settled yet)"
+            ),
             file=stream,
         )
     if summary["watchdog"]:
