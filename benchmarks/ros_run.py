@@ -19,21 +19,13 @@ from pathlib import Path
 
 from vines_cli.run import RunPlan, run_in_process, run_processes, write_resolved_scene
 from vines_msgs_py.ros_env import apply_ros_environment
-from vines_pll_node.loop import run_closed_loop
+from vines_pll_node.loop import run_scene_loop
 from vines_rig_sim.cli import DEFAULT_SCENE
 from vines_rig_sim.scene import load_scene
 
 
 def headless(scene) -> dict:
-    result = run_closed_loop(
-        scene.rig,
-        scene.initial_state,
-        scene.pll,
-        scene.excitation.G,
-        scene.duration,
-        scene.sample_rate,
-        t0=scene.t0,
-    )
+    result = run_scene_loop(scene)
     return {"sim": result.t_end - scene.t0, "wall": result.wall_time_s, "total": result.wall_time_s}
 
 

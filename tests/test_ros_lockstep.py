@@ -9,7 +9,7 @@ import pytest
 
 from vines_cli.run import RunPlan, plan_for_scene, run_in_process, write_resolved_scene
 from vines_msgs_py import topics
-from vines_pll_node.loop import run_closed_loop
+from vines_pll_node.loop import run_scene_loop
 from vines_rig_sim.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
 from vines_rig_sim.scene import load_scene
@@ -21,15 +21,7 @@ FAST_SETTLE = ["pll.settle_tolerance=0.02", "pll.decay_duration=0.5"]
 
 
 def headless(scene):
-    return run_closed_loop(
-        scene.rig,
-        scene.initial_state,
-        scene.pll,
-        scene.excitation.G,
-        scene.duration,
-        scene.sample_rate,
-        t0=scene.t0,
-    )
+    return run_scene_loop(scene)
 
 
 def cli_args(**overrides) -> argparse.Namespace:

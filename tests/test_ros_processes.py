@@ -13,7 +13,7 @@ from conftest import kill_session, processes_in_session, vines_command
 
 from vines_cli.run import RunPlan, RunResult, make_monitor, node_command, write_resolved_scene
 from vines_msgs_py.ros_env import clean_dead_shared_memory
-from vines_pll_node.loop import run_closed_loop
+from vines_pll_node.loop import run_scene_loop
 from vines_rig_sim.excitation import ExcitationSegment
 from vines_rig_sim.scene import load_scene
 
@@ -47,9 +47,7 @@ def test_processes_lockstep_smoke(ros, no_shm_leftovers):
     summary = json.loads(out.strip().splitlines()[-1])
     assert summary["sim_time_s"] == 3.0  # 300 lock-step control intervals
     scene = load_scene("paper_experiment", ["duration=3.0"])
-    reference = run_closed_loop(
-        scene.rig, scene.initial_state, scene.pll, scene.excitation.G, scene.duration
-    )
+    reference = run_scene_loop(scene)
     assert summary["impacts"] == sum(e.type == "impact" for e in reference.plant_events) > 0
     assert orphans == []
 

@@ -220,6 +220,20 @@ class EndOfScene:
         return math.hypot(v, v_prime) < self.config.inactive_amplitude
 
 
+def run_scene_loop(scene, progress: simulate.Progress | None = None) -> ClosedLoopResult:
+    """:func:`run_closed_loop` with a PLL-mode scene's rig, initial state, PLL, G and times."""
+    return run_closed_loop(
+        scene.rig,
+        scene.initial_state,
+        scene.pll,
+        scene.excitation.G,
+        scene.duration,
+        scene.sample_rate,
+        progress,
+        scene.t0,
+    )
+
+
 def run_pll_scene(scene, out_dir: str | Path, progress: simulate.Progress | None = None) -> dict:
     """Run a PLL-mode scene: the plant runner's files plus pll.csv; return the summary.
 
@@ -227,10 +241,8 @@ def run_pll_scene(scene, out_dir: str | Path, progress: simulate.Progress | None
     cannot_lock) in time order; summary.json adds a ``pll`` section with the settled state.
     """
     out_dir = simulate.output_directory(out_dir)
-    rig, config, G = scene.rig, scene.pll, scene.excitation.G
-    result = run_closed_loop(
-        rig, scene.initial_state, config, G, scene.duration, scene.sample_rate, progress, scene.t0
-    )
+    rig, G = scene.rig, scene.excitation.G
+    result = run_scene_loop(scene, progress)
     events = sorted([*result.plant_events, *result.pll_events], key=lambda e: e.t)
     simulate.write_samples_csv(out_dir / "samples.csv", rig, result.samples)
     simulate.write_impacts_csv(out_dir / "impacts.csv", result.plant_events)
