@@ -58,6 +58,17 @@ def malformed_state_bag(path: Path) -> Path:
     return path
 
 
+def damaged_chunk_bag(path: Path) -> Path:
+    """A complete vines bag (footer and metadata intact) with bytes flipped inside a chunk."""
+    write_bag(FORCED_MESSAGES, path, chunk_bytes=2048)
+    mcap = path / f"{path.name}.mcap"
+    data = bytearray(mcap.read_bytes())
+    middle = len(data) // 4  # inside the chunk records, well before the summary section
+    data[middle : middle + 512] = bytes(b ^ 0xFF for b in data[middle : middle + 512])
+    mcap.write_bytes(bytes(data))
+    return path
+
+
 @pytest.mark.parametrize(
     ("make_input", "message"),
     [
@@ -66,8 +77,9 @@ def malformed_state_bag(path: Path) -> Path:
         (lambda tmp: foreign_bag(tmp / "foreign"), "none of the vines topics"),
         (lambda tmp: forced_run_bag(tmp / "forced"), "no release"),
         (lambda tmp: malformed_state_bag(tmp / "malformed"), "does not follow"),
+        (lambda tmp: damaged_chunk_bag(tmp / "damaged"), "vines bag salvage"),
     ],
-    ids=["missing", "not-a-bag", "foreign-topics", "no-release", "malformed-state"],
+    ids=["missing", "not-a-bag", "foreign-topics", "no-release", "malformed-state", "damaged"],
 )
 def test_bad_input_is_one_clear_error(capsys, tmp_path, make_input, message):
     code, out, err = run_cli(capsys, "backbone", str(make_input(tmp_path)))

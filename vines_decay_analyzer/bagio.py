@@ -44,7 +44,31 @@ class BagError(VinesError):
 
 
 class BrokenBagError(BagError):
-    """The bag's writer did not close it (killed): no footer or no metadata.yaml."""
+    """The bag's writer did not close it (killed: no footer or no metadata.yaml), or a record
+    inside it is damaged."""
+
+
+def _damaged_storage_errors() -> tuple[type[BaseException], ...]:
+    """What rosbags' MCAP reader raises on damaged records (bad lengths, corrupt chunks)."""
+    import struct
+
+    from rosbags.highlevel import AnyReaderError
+
+    errors: list[type[BaseException]] = [AnyReaderError, struct.error, EOFError]
+    try:
+        from backports.zstd import ZstdError
+
+        errors.append(ZstdError)
+    except ImportError:  # rosbags on Python >= 3.14 uses compression.zstd
+        pass
+    return tuple(errors)
+
+
+def _damaged(path: str | Path, exc: BaseException) -> BrokenBagError:
+    return BrokenBagError(
+        f"bag {path} is damaged ({type(exc).__name__}: {exc}); "
+        f"`vines bag salvage {path} OUTDIR` recovers the complete records before the damage"
+    )
 
 
 def jazzy_typestore() -> Typestore:
@@ -226,8 +250,11 @@ def read_raw_messages(
         connections = [
             c for c in reader.connections if topic_names is None or c.topic in topic_names
         ]
-        for connection, log_time, data in reader.messages(connections=connections):
-            yield RawMessage(connection.topic, connection.msgtype, log_time, bytes(data))
+        try:
+            for connection, log_time, data in reader.messages(connections=connections):
+                yield RawMessage(connection.topic, connection.msgtype, log_time, bytes(data))
+        except _damaged_storage_errors() as exc:
+            raise _damaged(path, exc) from None
     finally:
         reader.close()
 
@@ -359,6 +386,8 @@ def read_run(path: str | Path) -> RunAssembler:
         try:
             for connection, _, data in reader.messages(connections=connections):
                 run.add(connection.topic, reader.deserialize(data, connection.msgtype))
+        except _damaged_storage_errors() as exc:
+            raise _damaged(path, exc) from None
         except (ValueError, KeyError, IndexError) as exc:  # a decode_* check failed
             raise BagError(
                 f"bag {path}: a message does not follow docs/interfaces.md: {exc}"
