@@ -122,3 +122,13 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
     assert report.gaps == {topics.STATE.name: 2}
     assert "3 received / 5 published  (2 MISSING)" in report.summary()
     assert recorder.close().gaps == report.gaps  # idempotent
+
+
+@pytest.mark.parametrize("ros", ["events"], indirect=True)
+def test_a_foreign_malformed_message_is_recorded_and_reported_not_fatal(ros, messages, tmp_path):
+    from std_msgs.msg import String
+
+    foreign = [(topics.DESCRIPTION, String(data="this is not JSON"))]
+    analyzer = record(ros, foreign + list(messages), tmp_path / "bag")
+    assert analyzer.summary()["messages"][topics.DESCRIPTION.name]["received"] == 2
+    assert "does not follow docs/interfaces.md" in analyzer.result["error"]

@@ -286,7 +286,14 @@ class RunAssembler:
         self.segments: list[ExcitationSegment] = []
 
     def add(self, topic: str, msg: Any) -> None:
-        """Decode and keep ``msg`` if it matters for the analysis."""
+        """Decode and keep ``msg`` if it matters for the analysis; :class:`BagError` if it does
+        not follow docs/interfaces.md."""
+        try:
+            self._add(topic, msg)
+        except (ValueError, KeyError, IndexError) as exc:  # a decode_* check failed
+            raise BagError(f"a {topic} message does not follow docs/interfaces.md: {exc}") from None
+
+    def _add(self, topic: str, msg: Any) -> None:
         if topic == topics.DESCRIPTION.name:
             self.description = topics.decode_description(msg)
         elif topic == topics.STATE.name:
@@ -388,10 +395,8 @@ def read_run(path: str | Path) -> RunAssembler:
                 run.add(connection.topic, reader.deserialize(data, connection.msgtype))
         except _damaged_storage_errors() as exc:
             raise _damaged(path, exc) from None
-        except (ValueError, KeyError, IndexError) as exc:  # a decode_* check failed
-            raise BagError(
-                f"bag {path}: a message does not follow docs/interfaces.md: {exc}"
-            ) from None
+        except BagError as exc:
+            raise BagError(f"bag {path}: {exc}") from None
         return run
     finally:
         reader.close()

@@ -72,14 +72,15 @@ class AnalyzerNode(Node):
 
     # --- messages ---------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
-        if topic == topics.PLL_EVENTS.name:
-            self._on_event(topic, data)
-            return
-        self._raw.append((topic, data))
-        if topic == topics.PLANT_EVENTS.name:
-            self._on_event(topic, data)
-        elif topic == topics.DESCRIPTION.name:
-            self._description = topics.decode_description(self._decode(topic, data))
+        if topic != topics.PLL_EVENTS.name:
+            self._raw.append((topic, data))
+        try:
+            if topic in (topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name):
+                self._on_event(topic, data)
+            elif topic == topics.DESCRIPTION.name:
+                self._description = topics.decode_description(self._decode(topic, data))
+        except (ValueError, KeyError, IndexError) as exc:  # a foreign publisher's message
+            self.get_logger().warning(f"ignored a {topic} message that does not decode: {exc}")
 
     @staticmethod
     def _decode(topic: str, data: bytes) -> Any:
