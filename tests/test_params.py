@@ -120,3 +120,14 @@ def test_params_file_errors(tmp_path):
     bad.write_text("vines_plant:\n  ros__parameters:\n    rig: {cavity: 1}\n")
     with pytest.raises(ParameterError, match="cavity"):
         load_rig(bad)
+
+
+@pytest.mark.parametrize("value", [True, "0.02", None, [0.02]])
+def test_only_real_numbers_count_as_numbers(value):
+    with pytest.raises(ParameterError, match="b must be a number"):
+        RigParameters(b=value)
+
+
+def test_numpy_scalars_are_numbers():
+    rig = RigParameters(M=np.float32(2.0), k=np.int64(50))
+    assert (type(rig.M), type(rig.k), rig.M, rig.k) == (float, float, 2.0, 50.0)

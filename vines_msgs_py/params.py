@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 
 EPSILON_SMALL_LIMIT = 0.1
@@ -34,13 +35,7 @@ class ParameterWarning(UserWarning):
 
 
 def _check_finite(name: str, value: Any) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number, got {value!r}") from None
-    if not math.isfinite(value):
-        raise ParameterError(f"{name} must be finite, got {value}")
-    return value
+    return finite_number(name, value, ParameterError)
 
 
 def _check_positive(name: str, value: Any, unit: str) -> float:

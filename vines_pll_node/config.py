@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
+from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import RigParameters
 
@@ -114,15 +115,7 @@ _SPECS = (
 
 
 def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool):
-        raise PLLConfigError(f"pll.{name} must be a number, got {value!r}")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise PLLConfigError(f"pll.{name} must be a number, got {value!r}") from None
-    if not math.isfinite(number):
-        raise PLLConfigError(f"pll.{name} must be finite, got {value!r}")
-    return number
+    return finite_number(f"pll.{name}", value, PLLConfigError)
 
 
 def _validate(spec: _Spec, value: Any) -> Any:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 
 
@@ -31,14 +32,7 @@ class ExcitationSegment:
 
     def __post_init__(self) -> None:
         for name in ("t_start", "amplitude", "phase", "omega"):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                message = f"excitation {name} must be a number, got {value!r}"
-                raise ExcitationError(message) from None
-            if not math.isfinite(value):
-                raise ExcitationError(f"excitation {name} must be finite, got {value}")
+            value = finite_number(f"excitation {name}", getattr(self, name), ExcitationError)
             object.__setattr__(self, name, value)
         if self.omega < 0.0:
             raise ExcitationError(f"excitation omega must be >= 0 rad/s, got {self.omega}")

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from vines_msgs_py.checks import finite_number
 from vines_msgs_py.params import RigParameters
 from vines_rig_sim.contact import NOISE, Budget, departure
 from vines_rig_sim.events import (
@@ -64,10 +65,7 @@ CONTACT_TOLERANCE = 4.0 * NOISE
 
 
 def _finite(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value):
-        raise PlantError(f"{name} must be finite, got {value}")
-    return value
+    return finite_number(name, value, PlantError)
 
 
 class ImpactPlant:

@@ -19,12 +19,12 @@ is read as YAML, so numbers, booleans and strings work).
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1, RigParameters
 from vines_rig_sim.events import PlantState
@@ -234,11 +234,7 @@ def _check_keys(mapping: dict, allowed, where: str) -> None:
 def _number(value: Any, where: str, minimum: float | None = None, strict: bool = False) -> float:
     if value is None:
         raise SceneError(f"{where} is required")
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise SceneError(f"{where} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise SceneError(f"{where} must be finite, got {value}")
+    value = finite_number(where, value, SceneError)
     if minimum is not None and (value < minimum or (strict and value == minimum)):
         relation = ">" if strict else ">="
         raise SceneError(f"{where} must be {relation} {minimum}, got {value}")
