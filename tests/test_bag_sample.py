@@ -9,6 +9,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from numeric import assert_close_tree
+
 from vines_cli.main import main
 
 BAGS = Path(__file__).resolve().parents[1] / "bags"
@@ -20,16 +22,17 @@ def test_replay_equals_the_live_analysis_of_the_recorded_run(capsys):
     assert main(["backbone", str(SAMPLE), "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)
     live = json.loads(LIVE.read_text())
-    assert replay["points"] == live["points"]
+    # the fixture was made on another machine: compared within the cross-machine tolerance
+    assert_close_tree(replay["points"], live["points"])
     for key in ("release_time", "C2_at_release", "sigma_residual_median", "D_NES_measured"):
-        assert replay[key] == live[key], key
+        assert_close_tree(replay[key], live[key], key)
     assert any(p["regime"] == "active" for p in replay["points"])
 
 
 def test_the_bare_mcap_file_replays_like_the_bag_directory(capsys):
     assert main(["backbone", str(SAMPLE / "default_experiment.mcap"), "--json"]) == 0
     bare = json.loads(capsys.readouterr().out)
-    assert bare["points"] == json.loads(LIVE.read_text())["points"]
+    assert_close_tree(bare["points"], json.loads(LIVE.read_text())["points"])
 
 
 def test_sample_bag_is_small_and_self_describing():
