@@ -7,7 +7,7 @@
    C̃_min; bias split at 3 C̃_min (below, dσ/dτ reaches 0.25 per period).
 3. Plant decays (default experiment: PLL at G = 1.1, release, free decay; and the Fig. 9 free
    decay): residuals of the active points against (66) and against the settled stepped-PLL
-   points (vines_pll_node.backbone_steps), and the NES damping.
+   points (vines_experiment.backbone_steps), and the NES damping.
 
     .venv/bin/python -m benchmarks.extraction_bias [--plots DIR]
 """
@@ -19,8 +19,9 @@ import math
 
 import numpy as np
 
+import vines_theory as theory
 from benchmarks.extraction_runs import default_experiment, free_decay, stepped_reference
-from vines_decay_analyzer import estimators, synthetic_decay, theory
+from vines_decay_analyzer import estimators, synthetic_decay
 from vines_decay_analyzer.extraction import extract_backbone
 from vines_msgs_py.params import TABLE1
 

@@ -2,7 +2,7 @@
 
 - :func:`free_decay`: the Fig. 9 initial conditions in free decay (ImpactPlant alone);
 - :func:`default_experiment`: Fig. 9 initial conditions, PLL at G = 1.1 until it settles,
-  release at a zero crossing of e, free decay (vines_pll_node.loop.run_closed_loop).
+  release at a zero crossing of e, free decay (vines_experiment.closed_loop.run_closed_loop).
 """
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from __future__ import annotations
 import numpy as np
 
 from vines_decay_analyzer.extraction import DecayData, Impacts
-from vines_msgs_py.params import TABLE1, RigParameters
-from vines_rig_sim.events import PlantState
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1, RigParameters
+from vines_msgs_py.state import PlantState
 from vines_rig_sim.plant import ImpactPlant
 
-FIG9 = (1.3501, -0.6667, 0.0602, 0.0602)
+FIG9 = FIG9_NORMALIZED_STATE
 SAMPLE_RATE = 1000.0
 
 
@@ -38,8 +38,8 @@ def free_decay(duration: float, rig: RigParameters = TABLE1) -> DecayData:
 
 def default_experiment(G: float = 1.1, rig: RigParameters = TABLE1) -> tuple[DecayData, float]:
     """PLL lock at G, release, free decay; returns the data and the PLL's release time."""
+    from vines_experiment.closed_loop import run_closed_loop
     from vines_pll_node.config import PLLConfig
-    from vines_pll_node.loop import run_closed_loop
 
     state = PlantState(*rig.from_normalized_state(*FIG9))
     result = run_closed_loop(rig, state, PLLConfig(), G, duration=120.0, sample_rate=SAMPLE_RATE)
@@ -51,7 +51,7 @@ def default_experiment(G: float = 1.1, rig: RigParameters = TABLE1) -> tuple[Dec
 
 
 def stepped_reference(rig: RigParameters = TABLE1) -> list[tuple[float, float]]:
-    """(C̃, σ_c) of the settled stepped-G PLL points (vines_pll_node.backbone_steps)."""
-    from vines_pll_node.backbone_steps import stepped_backbone
+    """(C̃, σ_c) of the settled stepped-G PLL points (vines_experiment.backbone_steps)."""
+    from vines_experiment.backbone_steps import stepped_backbone
 
     return [(p.C2, p.sigma_c) for p in stepped_backbone(rig) if p.status == "settled"]

@@ -16,9 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from vines_msgs_py.params import TABLE1, RigParameters
-from vines_rig_sim.excitation import ExcitationSegment
-from vines_rig_sim.plant import ImpactPlant, PlantState
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1, RigParameters
+from vines_msgs_py.state import PlantState
+from vines_rig_sim.plant import ImpactPlant
 
 
 @dataclass(frozen=True)
@@ -43,7 +44,7 @@ class Case:
 def cases(scale: float = 1.0) -> list[Case]:
     """The two cases; ``scale`` < 1 shortens them (quick runs)."""
     rig = TABLE1
-    fig9 = rig.from_normalized_state(1.3501, -0.6667, 0.0602, 0.0602)
+    fig9 = rig.from_normalized_state(*FIG9_NORMALIZED_STATE)
     forced = (0.0, 0.0, rig.b, 0.0)  # q1 - q2 = -b: at rest against a wall
     E, omega = rig.E_from_G(1.1), rig.omega_from_Omega(0.9901)
     return [

@@ -22,7 +22,8 @@ import numpy as np
 
 from benchmarks.plant_cases import cases, run_solve_ivp
 from vines_msgs_py.params import RigParameters
-from vines_rig_sim.plant import ImpactPlant, PlantState
+from vines_msgs_py.state import PlantState
+from vines_rig_sim.plant import ImpactPlant
 
 
 def plant_run(case, sample_rate: float = 0.0, control_step: float = 0.0) -> int:

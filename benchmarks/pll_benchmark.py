@@ -18,16 +18,16 @@ import math
 import statistics
 import time
 
-from vines_decay_analyzer import theory
-from vines_msgs_py.params import TABLE1
-from vines_pll_node.backbone_steps import FIG9_NORMALIZED, stepped_backbone
-from vines_pll_node.cli import plot_points
+import vines_theory as theory
+from vines_cli.backbone_steps import plot_points
+from vines_experiment.backbone_steps import stepped_backbone
+from vines_experiment.closed_loop import impact_regime, run_closed_loop
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import preset
-from vines_pll_node.loop import impact_regime, run_closed_loop
-from vines_rig_sim.events import PlantState
 
 RIG = TABLE1
-FIG9 = PlantState(*RIG.from_normalized_state(*FIG9_NORMALIZED))
+FIG9 = PlantState(*RIG.from_normalized_state(*FIG9_NORMALIZED_STATE))
 PERIOD = 2.0 * math.pi / RIG.omega0
 PRODUCT_GAIN = 0.5 * RIG.epsilon * 1.1 * math.sqrt(0.2007)  # (1/2) eps G C at the G = 1.1 lock
 

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 from vines_msgs_py.params import TABLE1
 from vines_pll_node.config import PLLConfig, preset
 

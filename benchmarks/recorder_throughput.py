@@ -27,7 +27,9 @@ import time
 from pathlib import Path
 
 from vines_msgs_py import topics
-from vines_msgs_py.ros_env import apply_ros_environment, make_executor, pick_domain_id
+from vines_ros.domain import pick_domain_id
+from vines_ros.environment import apply_ros_environment
+from vines_ros.spinning import make_executor
 
 N_MESSAGES = 20_000
 BATCH = 500
@@ -44,7 +46,7 @@ def writer_rate(compress: bool, n: int = N_MESSAGES) -> float:
     """Messages/s into BagWriter (serialized bytes in, bag closed at the end)."""
     from rclpy.serialization import serialize_message
 
-    from vines_decay_analyzer.bagio import BagWriter
+    from vines_ros.bagio import BagWriter
 
     data = [serialize_message(m) for m in state_messages(n)]
     with tempfile.TemporaryDirectory() as tmp:
@@ -60,7 +62,7 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
     """(messages/s end to end, messages lost) in one process over DDS."""
     import rclpy
 
-    from vines_decay_analyzer.recorder import Recorder
+    from vines_ros.recorder import Recorder
 
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=pick_domain_id())

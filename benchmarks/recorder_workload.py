@@ -1,11 +1,11 @@
 """A recorded run without the plant and PLL nodes: the headless closed loop, as messages.
 
-:func:`run_messages` turns a :func:`vines_pll_node.loop.run_closed_loop` result into the
+:func:`run_messages` turns a :func:`vines_experiment.closed_loop.run_closed_loop` result into the
 messages the plant and PLL nodes publish for it (docs/interfaces.md: description, state
 samples, plant and PLL events, each node's ``end`` with its counts), encoded with
 ``vines_msgs_py.topics``. :class:`RunPublisher` publishes them over ROS in time order, paced
 like a lock-step run (it waits until the subscribers have drained each batch), so that the
-real recorder in :class:`~vines_decay_analyzer.node.AnalyzerNode` records them.
+real recorder in :class:`~vines_ros.analyzer_node.AnalyzerNode` records them.
 
 Used by the recorder tests and benchmarks and by ``benchmarks/make_sample_bag.py``.
 """
@@ -19,12 +19,12 @@ from typing import Any
 
 import numpy as np
 
+from vines_experiment.closed_loop import ClosedLoopResult, run_closed_loop
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1, RigParameters
-from vines_msgs_py.ros_env import CountingPublisher
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
-from vines_pll_node.loop import ClosedLoopResult, run_closed_loop
-from vines_rig_sim.events import PlantState
+from vines_ros.publishing import CountingPublisher
 
 DEFAULT_G = 1.1
 """The paper's experiment: Table 1 rig, PLL at G = 1.1 from the Fig. 9 initial conditions."""
@@ -138,8 +138,8 @@ def write_bag(
     """Write ``messages`` straight into a bag (no DDS): for tests of the replay side."""
     from rclpy.serialization import serialize_message
 
-    from vines_decay_analyzer.bagio import BagWriter
-    from vines_decay_analyzer.recorder import to_bag_qos
+    from vines_ros.bagio import BagWriter
+    from vines_ros.recorder import to_bag_qos
 
     with BagWriter(path, chunk_bytes=chunk_bytes) as writer:
         connections = {}

@@ -17,11 +17,11 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from vines_cli.run import RunPlan, run_in_process, run_processes, write_resolved_scene
-from vines_msgs_py.ros_env import apply_ros_environment
-from vines_pll_node.loop import run_scene_loop
-from vines_rig_sim.cli import DEFAULT_SCENE
-from vines_rig_sim.scene import load_scene
+from vines_cli.simulate import DEFAULT_SCENE
+from vines_experiment.closed_loop import run_scene_loop
+from vines_experiment.scene import load_scene
+from vines_ros.environment import apply_ros_environment
+from vines_ros.launcher import RunPlan, run_in_process, run_processes, write_resolved_scene
 
 
 def headless(scene) -> dict:

@@ -5,13 +5,13 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 VENV=.venv
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/vines_msgs_py/fastdds_profile.xml"
+export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/vines_ros/fastdds_profile.xml"
 export ROS_DOMAIN_ID=$(( (RANDOM % 90) + 1 ))
 export MPLBACKEND=Agg
 export PYTHONFAULTHANDLER=1
 
 clean_shm() {
-  "$VENV/bin/python" -c "from vines_msgs_py.ros_env import clean_dead_shared_memory as c; c()"
+  "$VENV/bin/python" -c "from vines_ros.shm import clean_dead_shared_memory as c; c()"
 }
 clean_shm
 "$VENV/bin/ruff" check . || exit 1

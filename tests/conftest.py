@@ -21,12 +21,10 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
-from vines_msgs_py.ros_env import (
-    apply_ros_environment,
-    orphan_shm_ports,
-    reserve_domain_id,
-    spin_until,
-)
+from vines_ros.domain import reserve_domain_id
+from vines_ros.environment import apply_ros_environment
+from vines_ros.shm import orphan_shm_ports
+from vines_ros.spinning import spin_until
 
 REPO = Path(__file__).resolve().parents[1]
 SHM = Path("/dev/shm")
@@ -42,7 +40,7 @@ ROS_TEST_TIMEOUT_S = 120
 
 def pytest_sessionfinish(session, exitstatus) -> None:
     """Leave nothing in /dev/shm, whatever the tests killed."""
-    from vines_msgs_py.ros_env import clean_dead_shared_memory
+    from vines_ros.shm import clean_dead_shared_memory
 
     clean_dead_shared_memory()
 
@@ -73,7 +71,7 @@ class RosWorld:
 
     def env(self) -> dict[str, str]:
         """The environment for child processes that must join this world."""
-        from vines_msgs_py.ros_env import ros_environment
+        from vines_ros.environment import ros_environment
 
         return ros_environment(self.domain_id)
 
@@ -82,7 +80,7 @@ class RosWorld:
 def ros(request):
     import rclpy
 
-    from vines_msgs_py.ros_env import make_executor
+    from vines_ros.spinning import make_executor
 
     kind = getattr(request, "param", "single")
     reservation = reserve_domain_id()  # no other test or run on this machine shares it

@@ -11,12 +11,12 @@ import pytest
 
 from benchmarks.recorder_workload import run_messages, write_bag
 from vines_cli.main import main
-from vines_decay_analyzer.bagio import read_raw_messages
+from vines_experiment.closed_loop import run_closed_loop
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
-from vines_pll_node.loop import run_closed_loop
-from vines_rig_sim.events import PlantState
+from vines_ros.bagio import read_raw_messages
 
 SAMPLE_BAG = Path(__file__).resolve().parents[1] / "bags" / "default_experiment"
 

@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from vines_decay_analyzer.bagio import (
+from vines_ros.bagio import (
     BagError,
     BagWriter,
     BrokenBagError,
@@ -22,7 +22,7 @@ from vines_decay_analyzer.bagio import (
     open_bag,
     read_raw_messages,
 )
-from vines_decay_analyzer.salvage import salvage_bag
+from vines_ros.salvage import salvage_bag
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
 
@@ -93,7 +93,7 @@ KILLED_WRITER = textwrap.dedent(
     import os, sys
     sys.path.insert(0, {tests!r})
     from test_bag_io import state_bytes
-    from vines_decay_analyzer.bagio import BagWriter
+    from vines_ros.bagio import BagWriter
     writer = BagWriter(sys.argv[1], chunk_bytes=4096)
     connection = writer.add_topic("/vines/plant/state", "sensor_msgs/msg/JointState")
     for k in range(int(sys.argv[2])):
@@ -191,10 +191,10 @@ def assembled(result, description) -> RunAssembler:
 def test_assembler_rebuilds_the_base_displacement_of_the_plant():
     """e at the samples, from the excitation events alone, equals the plant's own e; a run
     still forced at its end is a clear "no release" error."""
+    from vines_experiment.closed_loop import run_closed_loop
     from vines_msgs_py.params import TABLE1
+    from vines_msgs_py.state import PlantState
     from vines_pll_node.config import PLLConfig
-    from vines_pll_node.loop import run_closed_loop
-    from vines_rig_sim.events import PlantState
 
     result = run_closed_loop(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 2.0, 500.0)
     run = assembled(result, {"rig": TABLE1.as_dict(), "scene": {}})

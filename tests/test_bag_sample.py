@@ -36,7 +36,7 @@ def test_the_bare_mcap_file_replays_like_the_bag_directory(capsys):
 
 
 def test_sample_bag_is_small_and_self_describing():
-    from vines_decay_analyzer.bagio import read_run
+    from vines_ros.bagio import read_run
 
     assert sum(p.stat().st_size for p in SAMPLE.iterdir()) < 5e6
     run = read_run(SAMPLE)

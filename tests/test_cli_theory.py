@@ -5,10 +5,10 @@ import math
 
 import pytest
 
+import vines_theory as th
 from vines_cli.main import main
-from vines_decay_analyzer import theory as th
-from vines_decay_analyzer.design import design_nes
 from vines_msgs_py.params import TABLE1
+from vines_theory.design import design_nes
 
 THEORY_KEYS = {
     "epsilon",

@@ -6,9 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vines_decay_analyzer import theory as th
-from vines_decay_analyzer.design import DesignError, design_nes
+import vines_theory as th
 from vines_msgs_py.params import EPSILON_SMALL_LIMIT, TABLE1
+from vines_theory.design import DesignError, design_nes
 
 LO = (TABLE1.M, TABLE1.c, TABLE1.k)
 D_LO_TABLE1 = TABLE1.c / (2 * math.sqrt(TABLE1.k * TABLE1.M))

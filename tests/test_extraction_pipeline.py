@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from vines_decay_analyzer import regimes, synthetic_decay, theory
+import vines_theory as theory
+from vines_decay_analyzer import regimes, synthetic_decay
 from vines_decay_analyzer.estimators import EstimatorError
 from vines_decay_analyzer.extraction import (
     DecayData,

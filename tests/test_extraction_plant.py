@@ -13,16 +13,16 @@ import math
 import numpy as np
 import pytest
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 from vines_decay_analyzer.extraction import DecayData, Impacts, extract_backbone
 from vines_decay_analyzer.regimes import flight_speed
-from vines_msgs_py.params import TABLE1
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
 from vines_rig_sim.plant import ImpactPlant
 
 EPS, R, LAM = TABLE1.epsilon, TABLE1.R, TABLE1.lam
 C2_MIN = float(theory.C2_min(R))
-FIG9 = (1.3501, -0.6667, 0.0602, 0.0602)
+FIG9 = FIG9_NORMALIZED_STATE
 PERIOD = 2.0 * math.pi / TABLE1.omega0
 
 

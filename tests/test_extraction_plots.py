@@ -4,17 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 from vines_decay_analyzer.backbone_plots import PLOT_FILES, write_plots
 from vines_decay_analyzer.extraction import DecayData, Impacts, extract_backbone
-from vines_msgs_py.params import TABLE1
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
 from vines_rig_sim.plant import ImpactPlant
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 def test_write_plots_produces_every_figure_as_png(tmp_path):
-    plant = ImpactPlant.from_normalized(TABLE1, 1.3501, -0.6667, 0.0602, 0.0602)
+    plant = ImpactPlant.from_normalized(TABLE1, *FIG9_NORMALIZED_STATE)
     t = np.arange(1, 6001) / 1000.0
     s = plant.advance_to(t[-1], t)
     hits = [e for e in plant.pop_events() if e.type == "impact"]

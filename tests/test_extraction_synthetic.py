@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from vines_decay_analyzer import estimators, synthetic_decay, theory
+import vines_theory as theory
+from vines_decay_analyzer import estimators, synthetic_decay
 from vines_msgs_py.params import TABLE1
 
 EPS = TABLE1.epsilon

@@ -8,9 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
-from vines_rig_sim.excitation import ExcitationSegment
-from vines_rig_sim.plant import ImpactPlant, PlantState
+from vines_msgs_py.state import PlantState
+from vines_rig_sim.plant import ImpactPlant
 
 UNDAMPED = RigParameters(c=0.0)
 

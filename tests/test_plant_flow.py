@@ -6,10 +6,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vines_msgs_py.params import TABLE1, RigParameters
-from vines_rig_sim.excitation import ExcitationError, ExcitationSegment
+from vines_msgs_py.excitation import ExcitationError, ExcitationSegment
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1, RigParameters
+from vines_msgs_py.state import PlantState
+from vines_rig_sim.errors import PlantError
 from vines_rig_sim.flow import LinearFlow
-from vines_rig_sim.plant import ImpactPlant, PlantError, PlantState
+from vines_rig_sim.plant import ImpactPlant
 
 WIDE = RigParameters(b=1.0)  # the particle never reaches a wall over these runs
 
@@ -111,7 +113,7 @@ def test_switch_to_rest_at_zero_crossing_keeps_e_and_state_continuous():
 def test_stepping_in_control_periods_reproduces_one_long_call():
     rig = TABLE1
     seg = ExcitationSegment(0.0, rig.E_from_G(1.1), 0.0, rig.omega_from_Omega(0.9901))
-    start = PlantState(*rig.from_normalized_state(1.3501, -0.6667, 0.0602, 0.0602))
+    start = PlantState(*rig.from_normalized_state(*FIG9_NORMALIZED_STATE))
     whole = ImpactPlant(rig, start)
     whole.add_segment(seg)
     whole.advance_to(1.0)
@@ -160,10 +162,10 @@ def test_bad_inputs_are_clear_errors():
 
 def test_from_normalized_round_trips_the_state():
     rig = TABLE1
-    plant = ImpactPlant.from_normalized(rig, 1.3501, -0.6667, 0.0602, 0.0602)
+    plant = ImpactPlant.from_normalized(rig, *FIG9_NORMALIZED_STATE)
     s = plant.state
     v, w, vp, wp = rig.to_normalized_state(s.q1, s.q1_dot, s.q2, s.q2_dot)
-    np.testing.assert_allclose([v, w, vp, wp], [1.3501, -0.6667, 0.0602, 0.0602], rtol=1e-14)
+    np.testing.assert_allclose([v, w, vp, wp], list(FIG9_NORMALIZED_STATE), rtol=1e-14)
 
 
 @pytest.mark.parametrize("s", [1e-13, 1e-9, 1e-6, 1e-3, 0.05, 2.0])

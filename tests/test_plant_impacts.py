@@ -5,15 +5,17 @@ import sys
 import numpy as np
 import pytest
 
-from vines_msgs_py.params import TABLE1, RigParameters
-from vines_rig_sim.excitation import ExcitationSegment
-from vines_rig_sim.plant import ImpactPlant, PlantError, PlantState
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1, RigParameters
+from vines_msgs_py.state import PlantState
+from vines_rig_sim.errors import PlantError
+from vines_rig_sim.plant import ImpactPlant
 
 EPS = sys.float_info.epsilon
 
 
 def fig9_plant(rig=TABLE1) -> ImpactPlant:
-    return ImpactPlant.from_normalized(rig, 1.3501, -0.6667, 0.0602, 0.0602)
+    return ImpactPlant.from_normalized(rig, *FIG9_NORMALIZED_STATE)
 
 
 def forced_plant(rig=TABLE1) -> ImpactPlant:

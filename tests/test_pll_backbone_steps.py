@@ -7,13 +7,13 @@ import math
 
 import pytest
 
+import vines_theory as theory
 from vines_cli.main import main
-from vines_decay_analyzer import theory
-from vines_msgs_py.params import TABLE1
-from vines_pll_node.backbone_steps import FIG9_NORMALIZED, stepped_backbone
+from vines_experiment.backbone_steps import stepped_backbone
+from vines_experiment.closed_loop import run_closed_loop
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
-from vines_pll_node.loop import run_closed_loop
-from vines_rig_sim.events import PlantState
 
 TIGHT = PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0)
 
@@ -38,7 +38,7 @@ def test_a_stepped_point_is_the_steady_state_reached_from_the_fig9_state(points)
     """Stepping from G = 1.3 or starting afresh at G = 1.1 must reach the same steady state."""
     fresh = run_closed_loop(
         TABLE1,
-        PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED)),
+        PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED_STATE)),
         PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0, decay_duration=0.0),
         1.1,
         90.0,

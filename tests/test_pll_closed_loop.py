@@ -7,16 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from vines_decay_analyzer import theory
-from vines_msgs_py.params import TABLE1
+import vines_theory as theory
+from vines_experiment.closed_loop import impact_regime, run_closed_loop
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import preset
-from vines_pll_node.loop import impact_regime, run_closed_loop
-from vines_pll_node.pll import PhaseLockedLoop, existence_bound
-from vines_rig_sim.events import PlantState
+from vines_pll_node.pll import PhaseLockedLoop
 from vines_rig_sim.plant import ImpactPlant
+from vines_theory.existence import existence_bound
 
 RIG = TABLE1
-FIG9 = PlantState(*RIG.from_normalized_state(1.3501, -0.6667, 0.0602, 0.0602))
+FIG9 = PlantState(*RIG.from_normalized_state(*FIG9_NORMALIZED_STATE))
 PERIOD = 2.0 * math.pi / RIG.omega0
 TIGHT = {"settle_tolerance": 3e-5, "settle_timeout": 80.0, "decay_duration": 0.5}
 

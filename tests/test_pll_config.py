@@ -8,10 +8,10 @@ import math
 import pytest
 
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.params import TABLE1
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, parse_pll_section
 from vines_pll_node.pll import PhaseLockedLoop
-from vines_rig_sim.events import PlantState
 
 
 def test_empty_section_is_the_default_preset():
@@ -76,7 +76,7 @@ def test_the_loop_itself_refuses_a_control_rate_that_does_not_resolve_the_rig():
 
 def test_steps_out_of_order_are_a_clear_error():
     pll = PhaseLockedLoop(TABLE1, PLLConfig(), 1.1)
-    state = PlantState(*TABLE1.from_normalized_state(1.3501, -0.6667, 0.0602, 0.0602))
+    state = PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED_STATE))
     pll.step(0, state)
     with pytest.raises(VinesError, match="consecutive"):
         pll.step(2, state)

@@ -8,10 +8,10 @@ import math
 
 import pytest
 
+from vines_experiment.closed_loop import PLL_COLUMNS
+from vines_experiment.headless import run_scene
+from vines_experiment.scene import load_scene
 from vines_msgs_py.errors import VinesError
-from vines_pll_node.loop import PLL_COLUMNS
-from vines_rig_sim.scene import load_scene
-from vines_rig_sim.simulate import run_scene
 
 SHORT = ["output.sample_rate=200.0", "pll.decay_duration=2.0"]
 

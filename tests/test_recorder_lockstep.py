@@ -13,9 +13,9 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from vines_decay_analyzer.bagio import open_bag
 from vines_msgs_py import topics
-from vines_msgs_py.ros_env import reserve_domain_id
+from vines_ros.bagio import open_bag
+from vines_ros.domain import reserve_domain_id
 
 pytestmark = pytest.mark.ros
 

@@ -14,9 +14,9 @@ from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 
 from benchmarks.recorder_workload import RunPublisher, default_run, run_messages
-from vines_decay_analyzer.bagio import open_bag
-from vines_decay_analyzer.node import AnalyzerNode
 from vines_msgs_py import topics
+from vines_ros.analyzer_node import AnalyzerNode
+from vines_ros.bagio import open_bag
 
 pytestmark = pytest.mark.ros
 
@@ -103,7 +103,7 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
     """The publisher says (end event counts) it sent 5 where 3 arrived: a gap of 2."""
     import rclpy
 
-    from vines_decay_analyzer.recorder import Recorder
+    from vines_ros.recorder import Recorder
 
     node = ros.add(rclpy.create_node("recorder_only", context=ros.context))
     recorder = Recorder(node, tmp_path / "bag", [topics.STATE])

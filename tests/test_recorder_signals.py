@@ -11,16 +11,16 @@ import time
 
 import pytest
 
-from vines_decay_analyzer.bagio import (
+from vines_msgs_py import topics
+from vines_ros.bagio import (
     DEFAULT_CHUNK_BYTES,
     BrokenBagError,
     open_bag,
     read_raw_messages,
 )
-from vines_decay_analyzer.recorder import DEFAULT_FLUSH_PERIOD
-from vines_decay_analyzer.salvage import salvage_bag
-from vines_msgs_py import topics
-from vines_msgs_py.ros_env import clean_dead_shared_memory
+from vines_ros.recorder import DEFAULT_FLUSH_PERIOD
+from vines_ros.salvage import salvage_bag
+from vines_ros.shm import clean_dead_shared_memory
 
 pytestmark = [pytest.mark.ros]
 
@@ -35,7 +35,7 @@ def start_analyzer(ros, bag_dir) -> subprocess.Popen:
         [
             sys.executable,
             "-m",
-            "vines_decay_analyzer",
+            "vines_ros.analyzer_node",
             "--ros-args",
             "-p",
             f"record_dir:={bag_dir}",

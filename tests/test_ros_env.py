@@ -8,17 +8,13 @@ import textwrap
 
 import pytest
 
-from vines_msgs_py.ros_env import (
-    DOMAIN_ID_RANGE,
-    format_wait_for,
-    parse_wait_for,
-    reserve_domain_id,
-)
+from vines_ros.domain import DOMAIN_ID_RANGE, reserve_domain_id
+from vines_ros.handshake import format_wait_for, parse_wait_for
 
 HOLDER = textwrap.dedent(
     """
     import sys
-    from vines_msgs_py.ros_env import reserve_domain_id
+    from vines_ros.domain import reserve_domain_id
     reservation = reserve_domain_id()
     print(reservation.domain_id, flush=True)
     sys.stdin.read()  # hold it until the test closes our stdin

@@ -7,12 +7,12 @@ import math
 
 import pytest
 
-from vines_cli.run import RunPlan, plan_for_scene, run_in_process, write_resolved_scene
+from vines_experiment.closed_loop import run_scene_loop
+from vines_experiment.scene import load_scene
 from vines_msgs_py import topics
-from vines_pll_node.loop import run_scene_loop
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
-from vines_rig_sim.scene import load_scene
+from vines_ros.launcher import RunPlan, plan_for_scene, run_in_process, write_resolved_scene
 
 pytestmark = pytest.mark.ros
 

@@ -11,11 +11,11 @@ import time
 import pytest
 from conftest import kill_session, processes_in_session, vines_command
 
-from vines_cli.run import RunPlan, RunResult, make_monitor, node_command, write_resolved_scene
-from vines_msgs_py.ros_env import clean_dead_shared_memory
-from vines_pll_node.loop import run_scene_loop
-from vines_rig_sim.excitation import ExcitationSegment
-from vines_rig_sim.scene import load_scene
+from vines_experiment.closed_loop import run_scene_loop
+from vines_experiment.scene import load_scene
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_ros.launcher import RunPlan, RunResult, make_monitor, node_command, write_resolved_scene
+from vines_ros.shm import clean_dead_shared_memory
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from vines_cli.run import RunPlan, run_in_process, write_resolved_scene
+from vines_experiment.scene import load_scene
 from vines_msgs_py import topics
-from vines_rig_sim.scene import load_scene
+from vines_ros.launcher import RunPlan, run_in_process, write_resolved_scene
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -10,8 +10,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 
 from vines_msgs_py import topics
-from vines_rig_sim.events import ImpactEvent, PlantState
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.events import ImpactEvent
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.state import PlantState
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 

@@ -4,9 +4,15 @@ import re
 
 import pytest
 
+from vines_experiment.scene import (
+    SceneError,
+    load_scene,
+    parse_scene,
+    resolve_scene,
+    shipped_scenes,
+)
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1
-from vines_rig_sim.scene import SceneError, load_scene, parse_scene, resolve_scene, shipped_scenes
 
 OPEN_LOOP = ["free_decay_fig9", "fixed_G1.1", "stress_zeno_r0.3", "stress_plastic_r0"]
 

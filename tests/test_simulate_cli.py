@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from vines_cli.main import main
+from vines_experiment.headless import sample_times, terminal_progress, write_samples_csv
+from vines_experiment.scene import load_scene
 from vines_msgs_py.params import TABLE1
-from vines_rig_sim.events import Samples
+from vines_msgs_py.state import Samples
 from vines_rig_sim.plant import ImpactPlant
-from vines_rig_sim.scene import load_scene
-from vines_rig_sim.simulate import sample_times, terminal_progress, write_samples_csv
 
 
 def read_csv(path):

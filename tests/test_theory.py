@@ -1,4 +1,4 @@
-"""Numerical and property (hypothesis) tests of vines_decay_analyzer.theory."""
+"""Numerical and property (hypothesis) tests of vines_theory.closed_form."""
 
 import math
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vines_decay_analyzer import theory as th
+import vines_theory as th
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1
 

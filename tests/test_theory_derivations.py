@@ -1,4 +1,4 @@
-"""Symbolic re-derivations (sympy) of the closed forms in vines_decay_analyzer.theory.
+"""Symbolic re-derivations (sympy) of the closed forms in vines_theory.closed_form.
 
 Each test derives a result from the equation it follows from and compares the library with it,
 at sample parameter values where a symbolic identity would be slow.
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from vines_decay_analyzer import theory as th
+import vines_theory as th
 from vines_msgs_py.params import TABLE1
 
 B, R, C, x, lam, sig, G, tau = sp.symbols("B R Ctilde x lambda sigma G tau", real=True)

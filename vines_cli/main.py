@@ -15,11 +15,11 @@ import warnings
 from vines_msgs_py.errors import VinesError
 
 SUBCOMMAND_MODULES = (
-    "vines_decay_analyzer.cli_theory",  # theory, design
-    "vines_rig_sim.cli",  # simulate
-    "vines_pll_node.cli",  # backbone-steps
-    "vines_cli.run",  # run
-    "vines_decay_analyzer.cli_backbone",  # backbone, bag
+    "vines_cli.theory",  # theory, design
+    "vines_cli.simulate",  # simulate
+    "vines_cli.backbone_steps",  # backbone-steps
+    "vines_ros.launcher",  # run
+    "vines_cli.backbone",  # backbone, bag
 )
 
 

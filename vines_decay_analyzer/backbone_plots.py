@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 from vines_decay_analyzer.extraction import DecayData
 from vines_decay_analyzer.regimes import flight_speed
 from vines_decay_analyzer.report import BackboneReport

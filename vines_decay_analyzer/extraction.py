@@ -16,7 +16,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from vines_decay_analyzer import estimators, regimes, theory
+import vines_theory as theory
+from vines_decay_analyzer import estimators, regimes
 from vines_decay_analyzer.report import (
     BackbonePoint,
     BackboneReport,

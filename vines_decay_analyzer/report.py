@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 
 Array = NDArray[np.float64]
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from vines_decay_analyzer import theory
+import vines_theory as theory
 from vines_msgs_py.params import RigParameters
 
 Array = NDArray[np.float64]

@@ -197,6 +197,9 @@ class RigParameters:
 TABLE1 = RigParameters()
 """The paper's Table 1 rig."""
 
+FIG9_NORMALIZED_STATE = (1.3501, -0.6667, 0.0602, 0.0602)
+"""(v0, w0, v0', w0') of Fig. 9: the initial state of the paper's experiment (Table 2)."""
+
 
 def flatten_ros_parameters(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     """Nested ROS parameter dicts -> dotted names, as ROS does for params files."""

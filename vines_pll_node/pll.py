@@ -15,16 +15,14 @@ switched off the same way. docs/pll.md explains the design.
 
 from __future__ import annotations
 
-import functools
 import math
 from collections import deque
-from dataclasses import dataclass
 
-from scipy.optimize import minimize_scalar
-
-from vines_decay_analyzer import theory
 from vines_msgs_py.errors import VinesError
+from vines_msgs_py.events import PLLEvent, PLLStatus, SettledPoint
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
+from vines_msgs_py.state import PlantState
 from vines_pll_node.blocks import (
     TWO_PI,
     LockDetector,
@@ -38,8 +36,7 @@ from vines_pll_node.blocks import (
     wrap_phase,
 )
 from vines_pll_node.config import PLLConfig, PLLConfigError, check_control_rate
-from vines_rig_sim.events import PlantState
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_theory import existence_bound
 
 OMEGA_RANGE = (0.5, 1.5)
 """VCO frequencies (normalized) where a 1:1 resonance can be; outside: cannot lock."""
@@ -50,45 +47,6 @@ DETECTOR_GAIN = 0.5
 
 class PLLError(VinesError, ValueError):
     """The PLL was driven out of its contract (e.g. control steps not consecutive)."""
-
-
-@dataclass(frozen=True)
-class PLLEvent:
-    """lock, lock_lost, settle, release or cannot_lock at exact time ``t`` [s]."""
-
-    type: str
-    t: float
-    theta: float
-    Omega_c: float
-    sigma_c: float
-    C2: float
-    phase_error: float
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class SettledPoint:
-    """The settled state, averaged over the settle window (settle_periods VCO periods)."""
-
-    t: float
-    Omega_c: float
-    sigma_c: float
-    C2: float
-    phase_error: float
-
-
-@dataclass(frozen=True)
-class PLLStatus:
-    """Loop state after a step (the columns of pll.csv)."""
-
-    t: float
-    theta: float
-    Omega_c: float
-    sigma_c: float
-    phase_error: float
-    amplitude: float
-    lock_count: int
-    phase: str
 
 
 class PhaseLockedLoop:
@@ -331,28 +289,3 @@ class PhaseLockedLoop:
         else:
             values = (self.Omega_c, self.sigma_c, self.C2, self.phase_error)
         self.events.append(PLLEvent(kind, t, self.vco.theta, *values, reason))
-
-
-@functools.lru_cache(maxsize=32)  # pure in the (frozen) rig; every PLL construction needs it
-def existence_bound(rig: RigParameters) -> tuple[float, float]:
-    """Smallest G with a phase resonance (63)-(64) on the right branch of the SIM, and its sigma.
-
-    Along the right branch (B >= B_min) the resonant forcing is
-    G(B) = (lam C~(B) + (4/pi) R B^2)/sqrt(C~(B)) (62)-(64); its minimum equals the existence
-    bound G_min(sigma) of (55) at that sigma. Below it the PLL cannot reach a 2-IPP resonance.
-    """
-    R, lam = rig.R, rig.lam
-    b_min = float(theory.B_min(R))
-
-    def forcing(B: float) -> float:
-        C2 = float(theory.sim_C2(B, R))
-        if C2 <= 0.0:  # the SIM touches C~ = 0 at B_min only for R = 0 (r = 1): G -> 0 there
-            return math.inf
-        return (lam * C2 + 4.0 / math.pi * R * B * B) / math.sqrt(C2)
-
-    grid = [b_min * (1.0 + 0.01 * k) for k in range(301)]
-    k = min(range(len(grid)), key=lambda i: forcing(grid[i]))
-    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-    best = minimize_scalar(forcing, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
-    C2 = float(theory.sim_C2(best.x, R))
-    return float(best.fun), float(theory.backbone_sigma(C2, R, "right"))

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import sys
 
-from vines_rig_sim.events import PlantError
+from vines_rig_sim.errors import PlantError
 from vines_rig_sim.flow import LinearFlow
 
 EPS = sys.float_info.epsilon

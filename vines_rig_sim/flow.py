@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 from cmath import exp as cmath_exp
 
-from vines_rig_sim.events import PlantError
+from vines_rig_sim.errors import PlantError
 
 _PHI2_SERIES_RADIUS = 0.05
 """Below this |z|, exp(z) - 1 - z by its Taylor series to z^9 (remainder < 1e-17 relative)."""

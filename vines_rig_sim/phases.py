@@ -16,10 +16,10 @@ import functools
 
 import numpy as np
 
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
+from vines_msgs_py.state import Samples
 from vines_rig_sim.contact import Budget, GapSearch, StickSearch
-from vines_rig_sim.events import Samples
-from vines_rig_sim.excitation import ExcitationSegment
 from vines_rig_sim.flow import Drive
 
 PhaseEvent = tuple[str, float, int]

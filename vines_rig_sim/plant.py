@@ -22,19 +22,18 @@ import math
 import numpy as np
 
 from vines_msgs_py.checks import finite_number
-from vines_msgs_py.params import RigParameters
-from vines_rig_sim.contact import NOISE, Budget, departure
-from vines_rig_sim.events import (
+from vines_msgs_py.events import (
     ExcitationEvent,
     ImpactEvent,
-    PlantError,
     PlantEvent,
-    PlantState,
-    Samples,
     SeparationEvent,
     StickEvent,
 )
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.params import RigParameters
+from vines_msgs_py.state import PlantState, Samples
+from vines_rig_sim.contact import NOISE, Budget, departure
+from vines_rig_sim.errors import PlantError
 from vines_rig_sim.flow import check_drive, check_underdamped
 from vines_rig_sim.phases import (
     SCALAR_SAMPLES,

@@ -1,11 +1,11 @@
 """``vines-analyzer``: the recorder plus the live backbone analysis, as a ROS 2 node.
 
-Records every vines topic into an MCAP bag (:mod:`vines_decay_analyzer.recorder`). When
+Records every vines topic into an MCAP bag (:mod:`vines_ros.recorder`). When
 every publishing node listed in the rig description has sent its ``end`` event and the
 messages they counted have arrived (or :data:`END_GRACE` s after the first ``end``), it
 closes the bag, runs :func:`~vines_decay_analyzer.extraction.extract_backbone` on the
 recorded run, the same code path as ``vines backbone BAG``
-(:class:`~vines_decay_analyzer.bagio.RunAssembler`), and publishes the report as JSON on
+(:class:`~vines_ros.bagio.RunAssembler`), and publishes the report as JSON on
 :data:`vines_msgs_py.topics.BACKBONE`. Contract: docs/interfaces.md,
 "Analyzer node contract".
 """
@@ -20,11 +20,11 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from vines_decay_analyzer.bagio import ANALYSED_TOPICS, RunAssembler
-from vines_decay_analyzer.recorder import Recorder, RecordingReport
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.ros_env import declare_common_parameters, run_node_process
+from vines_ros.bagio import ANALYSED_TOPICS, RunAssembler
+from vines_ros.node_process import declare_common_parameters, run_node_process
+from vines_ros.recorder import Recorder, RecordingReport
 
 NODE_NAME = "vines_analyzer"
 END_TOPIC_OF_NODE = {"plant": topics.PLANT_EVENTS.name, "pll": topics.PLL_EVENTS.name}

@@ -9,9 +9,9 @@ import sys
 import unicodedata
 from typing import Any
 
-from vines_decay_analyzer import theory
-from vines_decay_analyzer.design import DesignResult, design_nes
+import vines_theory as theory
 from vines_msgs_py.params import RigParameters, add_rig_arguments, load_rig, rig_from_args
+from vines_theory.design import DesignResult, design_nes
 
 Row = tuple[str, str, float, str, str]  # label, symbol, value, unit, equation
 
@@ -223,7 +223,7 @@ def run_theory(args: argparse.Namespace) -> int:
     report = theory_report(rig, args.G, args.sigma)
     _warn(report["warnings"])
     if args.plot:
-        from vines_decay_analyzer.theory_plots import write_plots
+        from vines_theory.plots import write_plots
 
         report["plots"] = [str(p) for p in write_plots(rig, args.plot, G=args.G, sigma=args.sigma)]
     print(json.dumps(report, indent=2, allow_nan=False) if args.json else format_theory(report))

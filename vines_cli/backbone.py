@@ -1,7 +1,7 @@
 """``vines backbone BAG`` and ``vines bag salvage BROKEN OUTDIR``: replay and repair bags.
 
 ``backbone`` decodes a recorded run (bag directory or bare ``.mcap``) with
-:func:`~vines_decay_analyzer.bagio.read_run`, the same assembly the live analyzer uses, runs
+:func:`~vines_ros.bagio.read_run`, the same assembly the live analyzer uses, runs
 :func:`~vines_decay_analyzer.extraction.extract_backbone` and prints the backbone points,
 regimes, residuals against (66) and the decay-rate / damping figures (or one JSON object).
 """
@@ -49,8 +49,8 @@ def add_parser(subparsers) -> None:
 
 
 def run_backbone(args: argparse.Namespace) -> int:
-    from vines_decay_analyzer.bagio import read_run
     from vines_decay_analyzer.extraction import extract_backbone
+    from vines_ros.bagio import read_run
 
     data = read_run(args.bag).decay_data()
     report = extract_backbone(data, args.method)
@@ -119,7 +119,7 @@ def format_report(result: dict[str, Any]) -> str:
 
 
 def run_salvage(args: argparse.Namespace) -> int:
-    from vines_decay_analyzer.salvage import salvage_bag
+    from vines_ros.salvage import salvage_bag
 
     print(salvage_bag(args.broken, args.outdir).summary())
     return 0

@@ -18,11 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from vines_experiment import headless as simulate
+from vines_msgs_py.events import PlantEvent, PLLEvent
 from vines_msgs_py.params import RigParameters
+from vines_msgs_py.state import PlantState, Samples
 from vines_pll_node.config import PLLConfig
-from vines_pll_node.pll import PhaseLockedLoop, PLLEvent
-from vines_rig_sim import simulate
-from vines_rig_sim.events import PlantEvent, PlantState, Samples
+from vines_pll_node.pll import PhaseLockedLoop
 from vines_rig_sim.plant import ImpactPlant
 
 PLL_COLUMNS = (
@@ -71,7 +72,7 @@ class ClosedLoopResult:
 
 
 def pll_for_scene(scene) -> PhaseLockedLoop:
-    """The PLL a PLL-mode scene (vines_rig_sim.scene.Scene) describes, starting at its t0."""
+    """The PLL a PLL-mode scene (vines_experiment.scene.Scene) describes, starting at its t0."""
     return PhaseLockedLoop(scene.rig, scene.pll, scene.excitation.G, scene.t0)
 
 

@@ -38,8 +38,8 @@ def add_parser(subparsers) -> None:
 def simulate_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from vines_rig_sim.scene import load_scene, shipped_scenes
-    from vines_rig_sim.simulate import run_scene, terminal_progress
+    from vines_experiment.headless import run_scene, terminal_progress
+    from vines_experiment.scene import load_scene, shipped_scenes
 
     if args.list:
         scenes = shipped_scenes()

@@ -22,7 +22,7 @@ COLUMNS = (
 
 
 def add_parser(subparsers) -> None:
-    from vines_pll_node.backbone_steps import BACKBONE_SETTLE_TOLERANCE, DEFAULT_G
+    from vines_experiment.backbone_steps import BACKBONE_SETTLE_TOLERANCE, DEFAULT_G
 
     parser = subparsers.add_parser(
         "backbone-steps",
@@ -61,7 +61,7 @@ def add_parser(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from vines_pll_node.backbone_steps import stepped_backbone
+    from vines_experiment.backbone_steps import stepped_backbone
     from vines_pll_node.config import PLLConfig, PLLConfigError
 
     if any(not math.isfinite(G) or G <= 0.0 for G in args.G):
@@ -111,7 +111,7 @@ def plot_points(results: dict, rig, directory: str) -> str:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from vines_decay_analyzer import theory
+    import vines_theory as theory
 
     out = Path(directory)
     out.mkdir(parents=True, exist_ok=True)

@@ -12,8 +12,8 @@ from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.ticker import ScalarFormatter
 
-from vines_decay_analyzer import theory
 from vines_msgs_py.params import RigParameters
+from vines_theory import closed_form as theory
 
 RESTITUTIONS = (0.2, 0.4, 0.65, 0.8, 0.95)
 EQUILIBRIA_COLOURS = ListedColormap(["#d9d9d9", "#9ecae1", "#3182bd"])  # 0, 1, 2 equilibria

@@ -4,7 +4,7 @@ Every vines topic (``vines_msgs_py.topics.ALL_TOPICS``, ``/clock`` included) is 
 with ``raw=True`` when the recorder is created, i.e. before the plant's start-up handshake
 lets it publish (docs/interfaces.md); the rig description is transient-local and reaches
 the recorder whenever it joins. The serialized CDR bytes go to
-:class:`~vines_decay_analyzer.bagio.BagWriter` unchanged, stamped with the node's clock
+:class:`~vines_ros.bagio.BagWriter` unchanged, stamped with the node's clock
 (sim time when the node follows ``/clock``).
 
 Loss accounting: every publishing node ends with an ``end`` event that carries how many
@@ -32,9 +32,9 @@ from rosbags.interfaces import (
     QosTime,
 )
 
-from vines_decay_analyzer.bagio import DEFAULT_CHUNK_BYTES, BagWriter
 from vines_msgs_py import topics
 from vines_msgs_py.topics import Topic
+from vines_ros.bagio import DEFAULT_CHUNK_BYTES, BagWriter
 
 DEFAULT_FLUSH_PERIOD = 0.5
 """Wall seconds between forced chunk closes: bounds the loss in time at low message rates."""

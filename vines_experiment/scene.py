@@ -26,9 +26,9 @@ from typing import Any
 
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import TABLE1, RigParameters
-from vines_rig_sim.events import PlantState
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.state import PlantState
 from vines_rig_sim.plant import CONTACT_TOLERANCE
 
 SCENE_KEYS = ("description", "rig", "initial", "excitation", "pll", "t0", "duration", "output")
@@ -97,7 +97,7 @@ class Scene:
 
 # --- locating scenes ---
 def _shipped_dir():
-    return resources.files("vines_rig_sim") / "scenes"
+    return resources.files("vines_experiment") / "scenes"
 
 
 def shipped_scenes() -> dict[str, str]:

@@ -2,7 +2,7 @@
 
 Output directory: ``impacts.csv``, ``events.csv``, ``samples.csv`` and ``summary.json``. Every
 float is written with 17 significant digits, which round-trips float64 exactly. The writers are
-public so that the PLL's closed loop (``vines_pll_node.loop.run_pll_scene``) produces the same
+public so that the closed loop (``vines_experiment.closed_loop``) produces the same
 files.
 """
 
@@ -18,11 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from vines_experiment.scene import Scene
 from vines_msgs_py.errors import VinesError
+from vines_msgs_py.events import PlantEvent
 from vines_msgs_py.params import RigParameters
-from vines_rig_sim.events import PlantEvent, PlantState, Samples
+from vines_msgs_py.state import PlantState, Samples
 from vines_rig_sim.plant import ImpactPlant
-from vines_rig_sim.scene import Scene
 
 Progress = Callable[[float, float], None]
 """progress(t_done, t_total), called now and then during a run."""
@@ -173,7 +174,7 @@ def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = Non
     out_dir = output_directory(out_dir)
     if scene.excitation.mode == "pll":
         try:
-            from vines_pll_node.loop import run_pll_scene
+            from vines_experiment.closed_loop import run_pll_scene
         except ImportError as exc:
             raise SimulateError(f"excitation mode pll needs the PLL package: {exc}") from None
         return run_pll_scene(scene, out_dir, progress)

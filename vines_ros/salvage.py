@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from vines_decay_analyzer.bagio import MCAP_MAGIC, BagError, BagWriter, mcap_files
+from vines_ros.bagio import MCAP_MAGIC, BagError, BagWriter, mcap_files
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Connection

@@ -15,15 +15,10 @@ from rclpy.node import Node
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.ros_env import (
-    CountingPublisher,
-    StartupGate,
-    declare_common_parameters,
-    publish_end,
-    run_node_process,
-    wait_for_parameter,
-)
-from vines_rig_sim.events import PlantState
+from vines_msgs_py.state import PlantState
+from vines_ros.handshake import StartupGate, wait_for_parameter
+from vines_ros.node_process import declare_common_parameters, run_node_process
+from vines_ros.publishing import CountingPublisher, publish_end
 
 NODE_NAME = "vines_pll"
 STATUS_RATE = 10.0
@@ -47,8 +42,8 @@ class PLLNode(Node):
 
     def __init__(self, parameter_overrides=None, *, context=None) -> None:
         super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
-        from vines_pll_node.loop import pll_for_scene
-        from vines_rig_sim.scene import load_scene
+        from vines_experiment.closed_loop import pll_for_scene
+        from vines_experiment.scene import load_scene
 
         declare_common_parameters(self)
         scene = load_scene(self.get_parameter("scene").value)

@@ -25,20 +25,17 @@ from pathlib import Path
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.ros_env import (
-    format_wait_for,
-    pick_domain_id,
-    reserve_domain_id,
-    ros_environment,
-)
+from vines_ros.domain import pick_domain_id, reserve_domain_id
+from vines_ros.environment import ros_environment
+from vines_ros.handshake import format_wait_for
 
 MODES = ("lockstep", "realtime")
 NODE_CLASSES = {
-    "plant": ("vines_rig_sim", "vines_rig_sim.node", "PlantNode"),
-    "pll": ("vines_pll_node", "vines_pll_node.node", "PLLNode"),
-    "analyzer": ("vines_decay_analyzer", "vines_decay_analyzer.node", "AnalyzerNode"),
+    "plant": ("vines_ros.plant_node", "PlantNode"),
+    "pll": ("vines_ros.pll_node", "PLLNode"),
+    "analyzer": ("vines_ros.analyzer_node", "AnalyzerNode"),
 }
-"""node role -> (package started with ``python -m``, module, class for in-process runs)."""
+"""node role -> (module, started with ``python -m`` in its own process; its node class)."""
 START_ORDER = ("analyzer", "pll", "plant")
 """Subscribers first; the handshake makes the order a matter of speed, not correctness."""
 SHUTDOWN_GRACE_S = 15.0
@@ -125,7 +122,7 @@ class RunPlan:
 def _node_module(role: str):
     import importlib
 
-    module_name = NODE_CLASSES[role][1]
+    module_name = NODE_CLASSES[role][0]
     try:
         return importlib.import_module(module_name)
     except ModuleNotFoundError as exc:
@@ -289,12 +286,8 @@ def run_in_process(
     import rclpy
     from rclpy.parameter import Parameter
 
-    from vines_msgs_py.ros_env import (
-        BATCH_S,
-        make_executor,
-        raise_keyboard_interrupt_on_sigterm,
-        spin_until,
-    )
+    from vines_ros.signals import raise_keyboard_interrupt_on_sigterm
+    from vines_ros.spinning import BATCH_S, make_executor, spin_until
 
     owned = context is None
     if owned:
@@ -309,7 +302,7 @@ def run_in_process(
         executor.add_node(nodes["monitor"])
         for role in START_ORDER:
             if role in plan.nodes:
-                node_class = getattr(_node_module(role), NODE_CLASSES[role][2])
+                node_class = getattr(_node_module(role), NODE_CLASSES[role][1])
                 overrides = [Parameter(k, value=v) for k, v in plan.parameters(role).items()]
                 nodes[role] = node_class(parameter_overrides=overrides, context=context)
                 executor.add_node(nodes[role])
@@ -345,9 +338,9 @@ def run_in_process(
 # --- one process per node -----------------------------------------------------------------
 def node_command(role: str, params_file: Path) -> list[str]:
     """``python -m <package> --ros-args --params-file FILE`` with this interpreter."""
-    package = NODE_CLASSES[role][0]
+    module = NODE_CLASSES[role][0]
     return [
-        sys.executable, "-m", package,
+        sys.executable, "-m", module,
         "--ros-args", "--params-file", str(params_file), "--log-level", "warn",
     ]  # fmt: skip
 
@@ -379,13 +372,10 @@ def run_processes(
     """Every node as its own process; the run monitor in this one."""
     import rclpy
 
-    from vines_msgs_py.ros_env import (
-        apply_ros_environment,
-        clean_dead_shared_memory,
-        make_executor,
-        raise_keyboard_interrupt_on_sigterm,
-        spin_until,
-    )
+    from vines_ros.environment import apply_ros_environment
+    from vines_ros.shm import clean_dead_shared_memory
+    from vines_ros.signals import raise_keyboard_interrupt_on_sigterm
+    from vines_ros.spinning import make_executor, spin_until
 
     raise_keyboard_interrupt_on_sigterm()
     domain_id = domain_id or pick_domain_id()
@@ -577,15 +567,15 @@ def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
     if "error" in backbone:
         print(f"backbone: {backbone['error']}", file=stream)
         return
-    from vines_decay_analyzer.cli_backbone import format_report
+    from vines_cli.backbone import format_report
 
     print("backbone from the free decay (live analysis):", file=stream)
     print(format_report(backbone), file=stream)
 
 
 def run_command(args) -> int:
-    from vines_rig_sim.cli import DEFAULT_SCENE
-    from vines_rig_sim.scene import load_scene
+    from vines_cli.simulate import DEFAULT_SCENE
+    from vines_experiment.scene import load_scene
 
     scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
     domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None

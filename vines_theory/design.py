@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from vines_decay_analyzer import theory
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import EPSILON_SMALL_LIMIT, TABLE1, ParameterError, RigParameters
+from vines_theory import closed_form as theory
 
 
 class DesignError(VinesError, ValueError):

@@ -22,8 +22,8 @@ import numpy as np
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
-from vines_rig_sim.excitation import ExcitationSegment
 
 if TYPE_CHECKING:
     from rosbags.highlevel import AnyReader

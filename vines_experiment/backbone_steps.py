@@ -13,16 +13,13 @@ import dataclasses
 import math
 from dataclasses import asdict, dataclass
 
-from vines_decay_analyzer import theory
-from vines_msgs_py.params import RigParameters
+import vines_theory as theory
+from vines_experiment.closed_loop import impact_regime
+from vines_msgs_py.params import FIG9_NORMALIZED_STATE, RigParameters
+from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, replace
-from vines_pll_node.loop import impact_regime
 from vines_pll_node.pll import PhaseLockedLoop
-from vines_rig_sim.events import PlantState
 from vines_rig_sim.plant import ImpactPlant
-
-FIG9_NORMALIZED = (1.3501, -0.6667, 0.0602, 0.0602)
-"""(v0, w0, v0', w0') of Fig. 9."""
 
 DEFAULT_G = (2.0, 1.6, 1.3, 1.1, 1.0, 0.96)
 BACKBONE_SETTLE_TOLERANCE = 3e-5
@@ -74,7 +71,9 @@ def stepped_backbone(
     base = config if config is not None else PLLConfig(settle_tolerance=BACKBONE_SETTLE_TOLERANCE)
     config = replace(base, phase_reference=phase_reference, release_on_settle=False)
     state = (
-        initial if initial is not None else PlantState(*rig.from_normalized_state(*FIG9_NORMALIZED))
+        initial
+        if initial is not None
+        else PlantState(*rig.from_normalized_state(*FIG9_NORMALIZED_STATE))
     )
     levels = sorted((float(G) for G in G_values), reverse=True)
     plant = ImpactPlant(rig, state)

@@ -26,20 +26,15 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
+from vines_experiment.closed_loop import EndOfScene
+from vines_experiment.headless import sample_times
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.ros_env import (
-    CountingPublisher,
-    StartupGate,
-    declare_common_parameters,
-    publish_end,
-    run_node_process,
-    wait_for_parameter,
-)
-from vines_pll_node.loop import EndOfScene
-from vines_rig_sim.excitation import ExcitationSegment
+from vines_msgs_py.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
-from vines_rig_sim.simulate import sample_times
+from vines_ros.handshake import StartupGate, wait_for_parameter
+from vines_ros.node_process import declare_common_parameters, run_node_process
+from vines_ros.publishing import CountingPublisher, publish_end
 
 NODE_NAME = "vines_plant"
 MODES = ("lockstep", "realtime")
@@ -121,7 +116,7 @@ class PlantNode(Node):
 
     def __init__(self, parameter_overrides=None, *, context=None) -> None:
         super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
-        from vines_rig_sim.scene import load_scene
+        from vines_experiment.scene import load_scene
 
         declare_common_parameters(self)
         self.declare_parameter("tick_period", 1e-3)
@@ -308,7 +303,7 @@ class PlantNode(Node):
 
     def _end_reason(self, t_n: float) -> str:
         """Why the scene ends at control instant ``t_n`` ("" while it goes on), decided as in
-        ``vines_pll_node.loop.run_closed_loop``."""
+        ``vines_experiment.closed_loop.run_closed_loop``."""
         self.stop_reason = self.end_rule.reason(
             t_n, self.drive_state, self.release_time, self.plant.state
         )

@@ -1,0 +1,46 @@
+"""Publishers that count what they sent, and the ``end`` record every node closes with."""
+
+from __future__ import annotations
+
+from vines_msgs_py import topics
+
+
+# --- publishing with counts, the start-up gate and the end of a node -----------------
+class CountingPublisher:
+    """A publisher for one :class:`vines_msgs_py.topics.Topic` that counts what it sent.
+
+    ``wanted`` tells whether anybody is subscribed: nodes build and serialize a message
+    only when it is (nothing serializes samples nobody subscribed to).
+    """
+
+    def __init__(self, node, topic) -> None:
+        self.topic = topic
+        self.publisher = node.create_publisher(topic.msg_class(), topic.name, topic.qos())
+        self.count = 0
+
+    @property
+    def wanted(self) -> bool:
+        return self.publisher.get_subscription_count() > 0
+
+    def publish(self, msg) -> None:
+        self.publisher.publish(msg)
+        self.count += 1
+
+    def wait_acked(self, timeout: float) -> bool:
+        from rclpy.duration import Duration
+
+        return self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9)))
+
+
+def publish_end(
+    events: CountingPublisher, publishers, t: float, extra=None, ack_timeout: float = 2.0
+) -> bool:
+    """Publish the node's ``end`` event (time ``t``, ``extra`` fields, per-topic counts), then
+    wait (finite) until every reliable publisher's data is acknowledged. Returns whether all
+    were (a subscriber that died without unmatching makes this wait the full timeout)."""
+
+    counts = {pub.topic.name: pub.count for pub in publishers if pub is not events}
+    counts[events.topic.name] = events.count + 1  # the end event itself
+    fields = {"t": t, **(extra or {}), **topics.end_fields(counts)}
+    events.publish(topics.encode_record(topics.END_EVENT, fields))
+    return all(pub.wait_acked(ack_timeout) for pub in publishers)
