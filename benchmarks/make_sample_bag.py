@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "bags" / "default_experiment"
-SHORTENED = ("pll.decay_duration=3.0", "output.sample_rate=500")
+SHORTENED = ("end.decay_duration=3.0", "output.sample_rate=500")
 
 
 def record_sample(out: Path) -> dict:

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from vines_experiment.closed_loop import ClosedLoopResult, run_closed_loop
+from vines_experiment.end_rule import EndSettings
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1, RigParameters
 from vines_msgs_py.state import PlantState
@@ -36,15 +37,16 @@ def default_run(
     decay_duration: float = 3.0, sample_rate: float = 1000.0, rig: RigParameters = TABLE1
 ) -> tuple[ClosedLoopResult, dict[str, Any]]:
     """The default experiment headless (lock, settle, release, ``decay_duration`` s decay)."""
-    config = PLLConfig(decay_duration=decay_duration)
+    config = PLLConfig()
     initial = PlantState(*rig.from_normalized_state(**FIG9_INITIAL))
-    result = run_closed_loop(rig, initial, config, DEFAULT_G, 200.0, sample_rate)
+    end = EndSettings(decay_duration=decay_duration)
+    result = run_closed_loop(rig, initial, config, DEFAULT_G, 200.0, sample_rate, end=end)
     description = {
         "rig": rig.as_dict(),
         "scene": {
             "initial": {"normalized": FIG9_INITIAL},
             "excitation": {"mode": "pll", "G": DEFAULT_G},
-            "pll": {"decay_duration": decay_duration},
+            "end": {"decay_duration": decay_duration},
             "output": {"sample_rate": sample_rate},
             "duration": 200.0,
         },

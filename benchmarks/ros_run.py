@@ -14,14 +14,12 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import tempfile
-from pathlib import Path
 
 from vines_cli.simulate import DEFAULT_SCENE
 from vines_experiment.closed_loop import run_scene_loop
 from vines_experiment.scene import load_scene
 from vines_ros.environment import apply_ros_environment
-from vines_ros.launcher import RunPlan, run_in_process, run_processes, write_resolved_scene
+from vines_ros.launcher import RunPlan, run_in_process, run_processes
 
 
 def headless(scene) -> dict:
@@ -54,9 +52,8 @@ def main() -> None:
     parser.add_argument("--realtime-duration", type=float, default=10.0)
     args = parser.parse_args()
     apply_ros_environment()
-    directory = Path(tempfile.mkdtemp(prefix="vines-bench-"))
     scene = load_scene(DEFAULT_SCENE)
-    plan = RunPlan(write_resolved_scene(scene, directory), nodes=("plant", "pll"))
+    plan = RunPlan(scene, nodes=("plant", "pll"))
 
     cases = {
         "headless (`vines simulate` loop)": lambda: headless(scene),
@@ -90,7 +87,7 @@ def main() -> None:
 
     realtime = load_scene(DEFAULT_SCENE, [f"duration={args.realtime_duration}"])
     rt_plan = RunPlan(
-        write_resolved_scene(realtime, directory), mode="realtime", nodes=("plant", "pll")
+        realtime, mode="realtime", nodes=("plant", "pll")
     )
     print(
         f"\nReal-time mode, 1 kHz ticks, {args.realtime_duration:g} s of the default experiment, "

@@ -92,7 +92,7 @@ def test_theory_text_and_plots(capsys, tmp_path):
 def test_theory_reads_params_file_and_flags(capsys, tmp_path):
     params = tmp_path / "rig.yaml"
     params.write_text("vines_plant:\n  ros__parameters:\n    rig:\n      r: 0.5\n")
-    out = _run_json(capsys, ["theory", "--params", str(params), "--b", "0.01", "--json"])
+    out = _run_json(capsys, ["theory", "--scene", str(params), "--set", "rig.b=0.01", "--json"])
     assert out["R"] == pytest.approx(th.R_from_r(0.5))
     assert out["rig"]["b"] == 0.01
 
@@ -107,7 +107,7 @@ def test_design_json_agrees_with_library(capsys):
 
 
 def test_plastic_rig_warns_on_stderr(capsys):
-    assert main(["theory", "--r", "0", "--json"]) == 0
+    assert main(["theory", "--set", "rig.r=0", "--json"]) == 0
     captured = capsys.readouterr()
     assert "plastic" in captured.err
     assert json.loads(captured.out)["warnings"]
@@ -117,8 +117,8 @@ def test_plastic_rig_warns_on_stderr(capsys):
     ("argv", "message"),
     [
         (["theory", "--G", "-1"], "--G must be"),
-        (["theory", "--r", "1.5"], "r must lie in [0, 1]"),
-        (["theory", "--M", "0"], "M must be > 0"),
+        (["theory", "--set", "rig.r=1.5"], "r must lie in [0, 1]"),
+        (["theory", "--set", "rig.M=0"], "M must be > 0"),
         (["design", "--q1-max", "0.006", "--q1-min", "0.03", "--damping", "0.01"], "q1_min"),
         (["design", "--q1-max", "0.03", "--q1-min", "0.006", "--damping", "0.001"], "D_LO"),
     ],

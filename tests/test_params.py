@@ -13,8 +13,6 @@ from vines_msgs_py.params import (
     ParameterError,
     ParameterWarning,
     RigParameters,
-    load_rig,
-    read_params_file,
 )
 
 
@@ -99,27 +97,31 @@ def test_analysis_warnings():
 
 
 def test_params_file_in_ros_layout(tmp_path):
+    from vines_experiment.scene import load_scene
+
     path = tmp_path / "rig.yaml"
     path.write_text(
         "/**:\n  ros__parameters:\n    rig:\n      b: 0.02\n"
         "vines_plant:\n  ros__parameters:\n    rig.r: 0.5\n    output.sample_rate: 500.0\n"
     )
-    flat = read_params_file(path, node_name="vines_plant")
-    assert flat == {"rig.b": 0.02, "rig.r": 0.5, "output.sample_rate": 500.0}
-    rig = load_rig(path, M=4.0)
+    scene = load_scene(path, ["rig.M=4.0"])  # a params file is a scene: the same --set channel
+    rig = scene.rig
     assert (rig.b, rig.r, rig.M, rig.k) == (0.02, 0.5, 4.0, TABLE1.k)
+    assert scene.sample_rate == 500.0
 
 
 def test_params_file_errors(tmp_path):
-    with pytest.raises(ParameterError, match="not found"):
-        read_params_file(tmp_path / "missing.yaml")
+    from vines_experiment.scene import SceneError, load_scene
+
+    with pytest.raises(SceneError, match="no scene file"):
+        load_scene(tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("vines_plant:\n  rig: {b: 1}\n")
-    with pytest.raises(ParameterError, match="ros__parameters"):
-        read_params_file(bad)
+    with pytest.raises(SceneError, match="vines_plant"):
+        load_scene(bad)
     bad.write_text("vines_plant:\n  ros__parameters:\n    rig: {cavity: 1}\n")
-    with pytest.raises(ParameterError, match="cavity"):
-        load_rig(bad)
+    with pytest.raises(SceneError, match="cavity"):
+        load_scene(bad)
 
 
 @pytest.mark.parametrize("value", [True, "0.02", None, [0.02]])

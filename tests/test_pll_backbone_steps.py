@@ -39,7 +39,7 @@ def test_a_stepped_point_is_the_steady_state_reached_from_the_fig9_state(points)
     fresh = run_closed_loop(
         TABLE1,
         PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED_STATE)),
-        PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0, decay_duration=0.0),
+        PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0),
         1.1,
         90.0,
     ).event("settle")

@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import vines_theory as theory
-from vines_experiment.closed_loop import impact_regime, run_closed_loop
+from vines_experiment.closed_loop import run_closed_loop
+from vines_experiment.end_rule import EndSettings
+from vines_experiment.regime import impact_regime
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import preset
@@ -22,9 +24,10 @@ PERIOD = 2.0 * math.pi / RIG.omega0
 TIGHT = {"settle_tolerance": 3e-5, "settle_timeout": 80.0, "decay_duration": 0.5}
 
 
-def _run(G=1.1, duration=60.0, sample_rate=0.0, **settings):
+def _run(G=1.1, duration=60.0, sample_rate=0.0, decay_duration=30.0, **settings):
     config = preset("default", **settings)
-    return run_closed_loop(RIG, FIG9, config, G, duration, sample_rate)
+    end = EndSettings(decay_duration=decay_duration)
+    return run_closed_loop(RIG, FIG9, config, G, duration, sample_rate, end=end)
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from vines_experiment.headless import run_scene
 from vines_experiment.scene import load_scene
 from vines_msgs_py.errors import VinesError
 
-SHORT = ["output.sample_rate=200.0", "pll.decay_duration=2.0"]
+SHORT = ["output.sample_rate=200.0", "end.decay_duration=2.0"]
 
 
 def _read(path):

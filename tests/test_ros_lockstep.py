@@ -7,16 +7,17 @@ import math
 
 import pytest
 
+from vines_cli.run import plan_for_scene
 from vines_experiment.closed_loop import run_scene_loop
 from vines_experiment.scene import load_scene
 from vines_msgs_py import topics
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
-from vines_ros.launcher import RunPlan, plan_for_scene, run_in_process, write_resolved_scene
+from vines_ros.launcher import RunPlan, run_in_process
 
 pytestmark = pytest.mark.ros
 
-FAST_SETTLE = ["pll.settle_tolerance=0.02", "pll.decay_duration=0.5"]
+FAST_SETTLE = ["pll.settle_tolerance=0.02", "end.decay_duration=0.5"]
 """The paper's experiment, shortened: settle at a looser tolerance, a short decay."""
 
 
@@ -32,20 +33,19 @@ def cli_args(**overrides) -> argparse.Namespace:
 
 def ros_run(ros, tmp_path, scene):
     """``vines run`` in this test's ROS world: the nodes ``plan_for_scene`` chooses."""
-    plan = plan_for_scene(scene, write_resolved_scene(scene, tmp_path), cli_args())
+    plan = plan_for_scene(scene, cli_args())
     return run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)
 
 
 def test_a_scene_starts_only_the_nodes_it_needs(tmp_path):
     pll = load_scene("paper_experiment")
     free = load_scene("paper_experiment", ["excitation={mode: free}", "pll="])
-    path = tmp_path / "scene.yaml"
-    assert plan_for_scene(pll, path, cli_args()).nodes == ("plant", "pll")
-    assert plan_for_scene(free, path, cli_args()).nodes == ("plant",)  # free decay: no PLL
-    recorded = plan_for_scene(free, path, cli_args(record=str(tmp_path / "bag")))
+    assert plan_for_scene(pll, cli_args()).nodes == ("plant", "pll")
+    assert plan_for_scene(free, cli_args()).nodes == ("plant",)  # free decay: no PLL
+    recorded = plan_for_scene(free, cli_args(record=str(tmp_path / "bag")))
     assert recorded.nodes == ("plant", "analyzer")
     # without a recorder nobody waits for samples, so the plant serializes none
-    assert topics.STATE.name not in plan_for_scene(pll, path, cli_args()).wait_for("plant")
+    assert topics.STATE.name not in plan_for_scene(pll, cli_args()).wait_for("plant")
     assert recorded.wait_for("plant")[topics.STATE.name] == 1
 
 
@@ -110,7 +110,7 @@ def test_cannot_lock_over_ros(ros, tmp_path):
 
 def test_record_hook_starts_the_analyzer_before_the_plant_publishes(ros, tmp_path):
     scene = load_scene("paper_experiment", [*FAST_SETTLE, "output.sample_rate=200.0"])
-    path = write_resolved_scene(scene, tmp_path)
+    path = scene
     bag = tmp_path / "bag"
     plan = RunPlan(path, nodes=("plant", "pll", "analyzer"), record_dir=bag)
     result = run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)

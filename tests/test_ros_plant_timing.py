@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from vines_ros.plant_node import CommandWatchdog, TickSchedule
+from vines_experiment.realtime import CommandWatchdog, TickSchedule
 
 
 def test_tick_schedule_hands_out_every_tick_and_counts_late_ones():

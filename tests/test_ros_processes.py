@@ -14,7 +14,7 @@ from conftest import kill_session, processes_in_session, vines_command
 from vines_experiment.closed_loop import run_scene_loop
 from vines_experiment.scene import load_scene
 from vines_msgs_py.excitation import ExcitationSegment
-from vines_ros.launcher import RunPlan, RunResult, make_monitor, node_command, write_resolved_scene
+from vines_ros.launcher import RunPlan, RunResult, make_monitor, node_command
 from vines_ros.shm import clean_dead_shared_memory
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -81,7 +81,7 @@ def test_sigterm_stops_every_process_cleanly(ros, no_shm_leftovers):
 def test_killed_pll_trips_the_watchdog_and_drive_stops_at_zero_crossing(ros, tmp_path):
     scene = load_scene("paper_experiment", ["duration=4.0"])
     plan = RunPlan(
-        write_resolved_scene(scene, tmp_path),
+        scene,
         mode="realtime",
         nodes=("plant", "pll"),
         watchdog_timeout=0.1,

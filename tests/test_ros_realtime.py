@@ -6,7 +6,7 @@ import pytest
 
 from vines_experiment.scene import load_scene
 from vines_msgs_py import topics
-from vines_ros.launcher import RunPlan, run_in_process, write_resolved_scene
+from vines_ros.launcher import RunPlan, run_in_process
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -17,7 +17,7 @@ TICK = 1e-3  # the plant node's default tick_period
 @pytest.mark.parametrize("ros", ["events"], indirect=True)
 def test_realtime_1khz_runs_in_wall_time_and_reports_late_ticks(ros, tmp_path):
     scene = load_scene("paper_experiment", [f"duration={DURATION}"])
-    plan = RunPlan(write_resolved_scene(scene, tmp_path), mode="realtime", nodes=("plant", "pll"))
+    plan = RunPlan(scene, mode="realtime", nodes=("plant", "pll"))
     result = run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)
 
     (late,) = result.plant("late_ticks")
@@ -43,7 +43,7 @@ def test_realtime_1khz_runs_in_wall_time_and_reports_late_ticks(ros, tmp_path):
 def test_sim_time_at_a_real_time_factor(ros, tmp_path):
     factor, duration = 2.0, 2.0
     scene = load_scene("paper_experiment", [f"duration={duration}"])
-    path = write_resolved_scene(scene, tmp_path)
+    path = scene
     plan = RunPlan(path, mode="realtime", real_time_factor=factor, nodes=("plant", "pll"))
     assert plan.sim_time and plan.parameters("pll")["use_sim_time"]
     assert not plan.parameters("plant")["use_sim_time"]  # the plant is the clock

@@ -13,6 +13,7 @@ from vines_experiment.scene import (
 )
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import TABLE1
+from vines_pll_node import PLLConfig
 
 OPEN_LOOP = ["free_decay_fig9", "fixed_G1.1", "stress_zeno_r0.3", "stress_plastic_r0"]
 
@@ -103,4 +104,4 @@ def test_pll_mode_validates_the_pll_section_through_the_pll_package():
         parse_scene(document)
     document["pll"] = {}
     scene = parse_scene(document)
-    assert scene.pll is not None and scene.pll_mapping == {}
+    assert scene.pll is not None and scene.pll == PLLConfig()

@@ -6,7 +6,7 @@ import argparse
 import json
 import math
 
-from vines_msgs_py.params import add_rig_arguments, rig_from_args
+from vines_cli.common import add_scene_arguments, scene_from_args
 
 COLUMNS = (
     ("G", "{:6.3f}"),
@@ -56,18 +56,19 @@ def add_parser(subparsers) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print the points as JSON")
     parser.add_argument("--plot", metavar="DIR", help="write backbone_steps.png into DIR")
-    add_rig_arguments(parser)
+    add_scene_arguments(parser)
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from vines_experiment.backbone_steps import stepped_backbone
-    from vines_pll_node.config import PLLConfig, PLLConfigError
+    from vines_pll_node.config import PLLConfig, PLLConfigError, replace
 
     if any(not math.isfinite(G) or G <= 0.0 for G in args.G):
         raise PLLConfigError(f"--G values must be finite and > 0, got {args.G}")
-    rig = rig_from_args(args)
-    config = PLLConfig(settle_tolerance=args.settle_tolerance)
+    scene = scene_from_args(args)
+    rig = scene.rig
+    config = replace(scene.pll or PLLConfig(), settle_tolerance=args.settle_tolerance)
     references = (
         ("displacement", "force") if args.phase_reference == "both" else (args.phase_reference,)
     )

@@ -18,7 +18,7 @@ SUBCOMMAND_MODULES = (
     "vines_cli.theory",  # theory, design
     "vines_cli.simulate",  # simulate
     "vines_cli.backbone_steps",  # backbone-steps
-    "vines_ros.launcher",  # run
+    "vines_cli.run",  # run
     "vines_cli.backbone",  # backbone, bag
 )
 
@@ -30,13 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for module_name in SUBCOMMAND_MODULES:
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name != module_name:
-                raise
-            continue  # subcommand not built yet
-        module.add_parser(subparsers)
+        importlib.import_module(module_name).add_parser(subparsers)
     return parser
 
 
@@ -45,9 +39,10 @@ def _format_warning(message, category, filename, lineno, line=None) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    warnings.formatwarning = _format_warning
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous_format = warnings.formatwarning
+    warnings.formatwarning = _format_warning  # one "vines: warning: ..." line, restored below
     try:
         return int(args.func(args) or 0)
     except VinesError as exc:
@@ -58,6 +53,8 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return 0
+    finally:
+        warnings.formatwarning = previous_format
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-DEFAULT_SCENE = "paper_experiment"
+from vines_cli.common import add_scene_arguments
 
 
 def add_parser(subparsers) -> None:
@@ -17,20 +17,8 @@ def add_parser(subparsers) -> None:
             "event-driven plant (and the PLL for excitation mode pll)."
         ),
     )
-    parser.add_argument(
-        "scene",
-        nargs="?",
-        default=DEFAULT_SCENE,
-        help=f"scene file or shipped scene name (default: {DEFAULT_SCENE})",
-    )
+    add_scene_arguments(parser, positional=True)
     parser.add_argument("--out", metavar="DIR", help="output directory (default: out/<scene>)")
-    parser.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override a scene key, e.g. --set rig.r=0.5 --set output.sample_rate=0",
-    )
     parser.add_argument("--list", action="store_true", help="list the shipped scenes and exit")
     parser.set_defaults(func=simulate_command)
 

@@ -10,7 +10,8 @@ import unicodedata
 from typing import Any
 
 import vines_theory as theory
-from vines_msgs_py.params import RigParameters, add_rig_arguments, load_rig, rig_from_args
+from vines_cli.common import add_scene_arguments, scene_from_args
+from vines_msgs_py.params import RigParameters
 from vines_theory.design import DesignResult, design_nes
 
 Row = tuple[str, str, float, str, str]  # label, symbol, value, unit, equation
@@ -23,7 +24,7 @@ def add_parser(subparsers) -> None:
         help="closed-form theory (SIM, steady states, backbone, decay, damping) for a rig",
         description="Closed-form results of Secs. 3, 4 and 6 of the paper (corrected per ERRATA).",
     )
-    add_rig_arguments(p)
+    add_scene_arguments(p)
     p.add_argument("--G", type=float, help="normalized forcing level G: resonance on both branches")
     p.add_argument(
         "--sigma", type=float, help="detuning sigma: k4, G_min and (with --G) equilibria"
@@ -41,11 +42,7 @@ def add_parser(subparsers) -> None:
     d.add_argument("--q1-min", type=float, required=True, metavar="Q", help="q1,min^d [m]")
     d.add_argument("--damping", type=float, required=True, metavar="D", help="D_LO-NES^d [-]")
     d.add_argument("--R", type=float, help="use this R < R_opt instead (gives a range of b)")
-    lo = d.add_argument_group("linear oscillator (SI; default: the paper's Table 1)")
-    lo.add_argument("--params", metavar="FILE", help="ROS params file with rig.* entries")
-    lo.add_argument("--M", type=float, metavar="X", help="M [kg]")
-    lo.add_argument("--c", type=float, metavar="X", help="c [N s/m]")
-    lo.add_argument("--k", type=float, metavar="X", help="k [N/m]")
+    add_scene_arguments(d)  # the linear oscillator: rig.M, rig.c, rig.k
     d.add_argument("--json", action="store_true", help="print one JSON object")
     d.set_defaults(func=run_design)
 
@@ -215,7 +212,7 @@ def _warn(notes: list[str]) -> None:
 
 
 def run_theory(args: argparse.Namespace) -> int:
-    rig = rig_from_args(args)
+    rig = scene_from_args(args).rig
     if args.G is not None and not (math.isfinite(args.G) and args.G > 0.0):
         raise theory.TheoryError(f"--G must be a finite number > 0, got {args.G}")
     if args.sigma is not None and not math.isfinite(args.sigma):
@@ -262,7 +259,7 @@ def format_design(result: DesignResult, q1_max: float, q1_min: float) -> str:
 
 
 def run_design(args: argparse.Namespace) -> int:
-    lo = load_rig(args.params, M=args.M, c=args.c, k=args.k)
+    lo = scene_from_args(args).rig
     result = design_nes(args.q1_max, args.q1_min, args.damping, (lo.M, lo.c, lo.k), R=args.R)
     _warn(result.warnings)
     if args.json:

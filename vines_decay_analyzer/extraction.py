@@ -124,7 +124,9 @@ def find_release_time(t: Array, e: Array) -> float:
     t[0]. :class:`DecayDataError` if the excitation is still on at the last sample.
     """
     scale = float(np.max(np.abs(e)))
-    on = np.nonzero(np.abs(e) > RELEASE_TOLERANCE * scale)[0] if scale > 0.0 else []
+    on: NDArray[np.intp] | list[int] = (
+        np.nonzero(np.abs(e) > RELEASE_TOLERANCE * scale)[0] if scale > 0.0 else []
+    )
     if len(on) == 0:
         return float(t[0])
     last = int(on[-1])

@@ -14,20 +14,22 @@ import math
 from dataclasses import asdict, dataclass
 
 import vines_theory as theory
-from vines_experiment.closed_loop import impact_regime
+from vines_experiment.closed_loop import PLLController, closed_loop_step, pll_scene
+from vines_experiment.plant_driver import PlantDriver
+from vines_experiment.regime import impact_regime
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, RigParameters
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, replace
-from vines_pll_node.pll import PhaseLockedLoop
-from vines_rig_sim.plant import ImpactPlant
 
 DEFAULT_G = (2.0, 1.6, 1.3, 1.1, 1.0, 0.96)
+UNBOUNDED_S = 1e9
+"""The scene bound of a stepped backbone: the levels end it, never the duration."""
 BACKBONE_SETTLE_TOLERANCE = 3e-5
 """Settle tolerance for reference points: sigma within ~1e-4 of the steady state (docs/pll.md)."""
 
 
 @dataclass(frozen=True)
-class BackbonePoint:
+class SteppedPoint:
     """One G level: the settled state (window means) or the reason there is none."""
 
     G: float
@@ -48,7 +50,7 @@ class BackbonePoint:
     C2_theory: float = math.nan
     """Phase resonance (64) at this G, right branch (NaN where it does not exist)."""
     regime: str = ""
-    """Impact pattern over the settle window (loop.impact_regime): the theory holds only for
+    """Impact pattern over the settle window (regime.impact_regime): the theory holds only for
     "symmetric 2-IPP"."""
     reason: str = ""
 
@@ -62,7 +64,7 @@ def stepped_backbone(
     config: PLLConfig | None = None,
     phase_reference: str = "displacement",
     initial: PlantState | None = None,
-) -> list[BackbonePoint]:
+) -> list[SteppedPoint]:
     """Settled phase-resonance points for the levels ``G_values`` (stepped from high to low).
 
     ``config`` defaults to the default preset with the backbone settle tolerance; it is used
@@ -76,8 +78,10 @@ def stepped_backbone(
         else PlantState(*rig.from_normalized_state(*FIG9_NORMALIZED_STATE))
     )
     levels = sorted((float(G) for G in G_values), reverse=True)
-    plant = ImpactPlant(rig, state)
-    pll = PhaseLockedLoop(rig, config, levels[0])
+    scene = pll_scene(rig, state, config, levels[0], duration=UNBOUNDED_S)
+    controller = PLLController(scene)
+    pll = controller.pll
+    driver = PlantDriver(scene, controller.control_period)
     points = []
     n = 0
     for G in levels:
@@ -86,10 +90,8 @@ def stepped_backbone(
         start = len(pll.events)
         impacts = []
         while pll.phase not in ("settled", "cannot_lock"):
-            plant.advance_to(pll.control_time(n))
-            impacts.extend(e for e in plant.pop_events() if e.type == "impact")
-            for segment in pll.step(n, plant.state):
-                plant.add_segment(segment)
+            step = closed_loop_step(driver, controller, n, with_samples=False)
+            impacts.extend(e for e in step.interval.events if e.type == "impact")
             n += 1
         events = {e.type: e for e in pll.events[start:]}
         point = _point(rig, G, phase_reference, pll, events, t_step)
@@ -104,13 +106,13 @@ def stepped_backbone(
     return points
 
 
-def _point(rig, G, phase_reference, pll, events, t_step) -> BackbonePoint:
+def _point(rig, G, phase_reference, pll, events, t_step) -> SteppedPoint:
     C2_theory = float(theory.resonance_amplitude(G, rig.R, rig.lam, "right"))
     if "settle" not in events:
         reason = events["cannot_lock"].reason if "cannot_lock" in events else "no settle"
-        return BackbonePoint(G, phase_reference, "cannot_lock", C2_theory=C2_theory, reason=reason)
+        return SteppedPoint(G, phase_reference, "cannot_lock", C2_theory=C2_theory, reason=reason)
     point = pll.settled
-    return BackbonePoint(
+    return SteppedPoint(
         G=G,
         phase_reference=phase_reference,
         status="settled",

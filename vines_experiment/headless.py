@@ -8,25 +8,32 @@ files.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
+from vines_experiment.closed_loop import (
+    PLL_COLUMNS,
+    ClosedLoopResult,
+    ProgressCallback,
+    run_scene_loop,
+)
+from vines_experiment.regime import impact_regime
+from vines_experiment.sampling import sample_times
 from vines_experiment.scene import Scene
+from vines_msgs_py.checks import json_safe
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.events import PlantEvent
 from vines_msgs_py.params import RigParameters
 from vines_msgs_py.state import PlantState, Samples
 from vines_rig_sim.plant import ImpactPlant
-
-Progress = Callable[[float, float], None]
-"""progress(t_done, t_total), called now and then during a run."""
 
 SAMPLE_COLUMNS = ("t", "q1", "q1_dot", "q2", "q2_dot", "v", "w", "v_prime", "w_prime", "e")
 IMPACT_COLUMNS = ("t", "wall", "rel_vel_before", "rel_vel_after", "q1", "q1_dot", "q2", "q2_dot")
@@ -51,15 +58,6 @@ class SimulateError(VinesError, RuntimeError):
 
 def _float(value: float) -> str:
     return FLOAT_FORMAT % value
-
-
-def sample_times(t0: float, duration: float, sample_rate: float) -> np.ndarray:
-    """t0 + k / sample_rate in [t0, t0 + duration]; empty for sample_rate 0."""
-    if sample_rate <= 0.0:
-        return np.empty(0)
-    count = math.floor(duration * sample_rate * (1.0 + 1e-12)) + 1
-    times = t0 + np.arange(count) / sample_rate
-    return times[times <= t0 + duration]
 
 
 # --- writers ---
@@ -169,14 +167,10 @@ def output_directory(out_dir: str | Path) -> Path:
     return out_dir
 
 
-def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = None) -> dict:
+def run_scene(scene: Scene, out_dir: str | Path, progress: ProgressCallback | None = None) -> dict:
     """Run ``scene`` headless, write the output files into ``out_dir``, return the summary."""
     out_dir = output_directory(out_dir)
     if scene.excitation.mode == "pll":
-        try:
-            from vines_experiment.closed_loop import run_pll_scene
-        except ImportError as exc:
-            raise SimulateError(f"excitation mode pll needs the PLL package: {exc}") from None
         return run_pll_scene(scene, out_dir, progress)
     rig = scene.rig
     plant = ImpactPlant(rig, scene.initial_state, t0=scene.t0)
@@ -208,7 +202,7 @@ def run_scene(scene: Scene, out_dir: str | Path, progress: Progress | None = Non
     return summary
 
 
-def terminal_progress(stream=None) -> Progress | None:
+def terminal_progress(stream=None) -> ProgressCallback | None:
     """A one-line percentage on ``stream`` (stderr) when it is a TTY, else None."""
     stream = stream or sys.stderr
     if not stream.isatty():
@@ -221,3 +215,72 @@ def terminal_progress(stream=None) -> Progress | None:
         stream.flush()
 
     return show
+
+
+# --- PLL scenes ---
+def run_pll_scene(
+    scene: Scene, out_dir: str | Path, progress: ProgressCallback | None = None
+) -> dict:
+    """Run a PLL-mode scene: the plant runner's files plus pll.csv; return the summary.
+
+    events.csv holds the plant's events and the PLL's (lock, lock_lost, settle, release,
+    cannot_lock) in time order; summary.json adds a ``pll`` section with the settled state.
+    """
+    out_dir = output_directory(out_dir)
+    rig, G = scene.rig, scene.excitation.G
+    result = run_scene_loop(scene, progress)
+    events = sorted([*result.plant_events, *result.pll_events], key=lambda e: e.t)
+    write_samples_csv(out_dir / "samples.csv", rig, result.samples)
+    write_impacts_csv(out_dir / "impacts.csv", result.plant_events)
+    write_events_csv(out_dir / "events.csv", events)
+    write_pll_csv(out_dir / "pll.csv", result.pll_rows)
+    counts = {
+        **event_counts(result.plant_events),
+        "samples": len(result.samples),
+        "control_steps": result.control_steps,
+    }
+    simulated = result.t_end - scene.t0
+    summary = run_summary(
+        scene, result.plant, result.energy_initial, counts, simulated, result.wall_time_s
+    )
+    summary["duration_limit"] = scene.duration
+    summary["pll"] = pll_summary(result, G)
+    write_summary(out_dir / "summary.json", summary)
+    return summary
+
+
+def write_pll_csv(path: str | Path, rows: list[tuple]) -> None:
+    """pll.csv: the loop state per control step (PLL_COLUMNS), floats round-trip."""
+    lines = [",".join(PLL_COLUMNS)]
+    for *floats, count, status in rows:
+        cells = [FLOAT_FORMAT % x for x in floats]
+        lines.append(",".join([*cells, str(count), status]))
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def pll_summary(result: ClosedLoopResult, G: float) -> dict:
+    """The summary.json ``pll`` section: outcome, settled point, lock/settle times, events."""
+    pll = result.pll
+    rig = pll.rig
+    period = 2.0 * math.pi / rig.omega0
+    section = {
+        "G": G,
+        "config": dataclasses.asdict(pll.config),
+        "status": pll.phase,
+        "stop_reason": result.stop_reason,
+        "events": [json_safe(dataclasses.asdict(e)) for e in result.pll_events],
+    }
+    for kind in ("lock", "settle", "release"):
+        event = result.event(kind)
+        if event is not None:
+            section[f"{kind}_time_s"] = event.t - pll.t0
+            section[f"{kind}_periods"] = (event.t - pll.t0) / period
+    if pll.settled is not None:
+        point = pll.settled
+        T = 2.0 * math.pi / (rig.omega0 * point.Omega_c)
+        window = pll.config.settle_periods * T
+        section["settled"] = {
+            **dataclasses.asdict(point),
+            "regime": impact_regime(result.plant_events, point.t - window, point.t, T),
+        }
+    return section

@@ -1,4 +1,5 @@
-"""Scene files: one YAML document describes one experiment (docs/architecture.md).
+"""Scenes: one experiment's configuration, the one schema behind scene files, ``--set`` and
+the nodes' ROS parameters (docs/architecture.md).
 
 ```yaml
 description: one line shown by `vines simulate --list`
@@ -7,31 +8,43 @@ initial: {q1: 0.0, q1_dot: 0.0, q2: 0.0, q2_dot: 0.0}                # SI, missi
 #   or   {normalized: {v: 1.3501, w: -0.6667, v_prime: 0.0602, w_prime: 0.0602}}
 excitation: {mode: free}     # | {mode: fixed, G: 1.1, Omega: 0.9901, phase: 0.0}
                              # | {mode: pll, G: 1.1}
-pll: {...}                   # mode pll only: validated by vines_pll_node.config.parse_pll_section
+pll: {...}                   # mode pll only: vines_pll_node.PLLConfig field names
+end: {decay_duration: 30.0, inactive_amplitude: 0.1, inactive_periods: 10}
 t0: 0.0                      # s, start time (optional)
 duration: 5.0                # s
 output: {sample_rate: 1000.0}  # Hz; 0 or absent: no samples
 ```
-Unknown keys are errors naming the key; ``--set dotted.key=value`` overrides any key (the value
-is read as YAML, so numbers, booleans and strings work).
+A file in the ROS params layout (``<node>: ros__parameters: {...}``) with the same keys is
+read as a scene too. Unknown keys are errors naming the key; ``--set dotted.key=value``
+overrides any key (the value read as YAML 1.2). :meth:`Scene.settings` gives the validated
+scene as dotted keys, which :func:`parse_scene` of :func:`~vines_msgs_py.settings.nest` turns
+back into the same scene: what ``vines run`` hands every node as ROS parameters.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from vines_experiment.end_rule import EndSettings
+from vines_experiment.yaml_input import YamlInputError, parse_yaml, read_yaml_file
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import TABLE1, RigParameters
+from vines_msgs_py.settings import SchemaEntry, check_keys, from_mapping, schema_entries, setting
 from vines_msgs_py.state import PlantState
-from vines_rig_sim.plant import CONTACT_TOLERANCE
+from vines_pll_node.config import PLLConfig, parse_pll_section
+from vines_rig_sim import CONTACT_TOLERANCE
 
-SCENE_KEYS = ("description", "rig", "initial", "excitation", "pll", "t0", "duration", "output")
+DEFAULT_SCENE = "paper_experiment"
+SCENE_KEYS = (
+    "description", "rig", "initial", "excitation", "pll", "end", "t0", "duration", "output",
+)  # fmt: skip
 SI_STATE_KEYS = ("q1", "q1_dot", "q2", "q2_dot")
 NORMALIZED_STATE_KEYS = ("v", "w", "v_prime", "w_prime")
 EXCITATION_KEYS = {
@@ -39,196 +52,10 @@ EXCITATION_KEYS = {
     "fixed": ("mode", "G", "Omega", "phase"),
     "pll": ("mode", "G"),
 }
-OUTPUT_KEYS = ("sample_rate",)
 
 
 class SceneError(VinesError, ValueError):
     """A scene file or override is invalid (the message names the key)."""
-
-
-@dataclass(frozen=True)
-class ExcitationSpec:
-    """The scene's ``excitation:`` section: mode "free", "fixed" (G, Omega, phase) or "pll" (G)."""
-
-    mode: str
-    G: float = 0.0
-    Omega: float = 1.0
-    phase: float = 0.0
-
-
-@dataclass(frozen=True)
-class Scene:
-    """A validated scene.
-
-    ``pll`` is the object returned by ``vines_pll_node.config.parse_pll_section`` for mode pll
-    (None otherwise) and ``pll_mapping`` the raw ``pll:`` mapping it came from; ``source`` is the
-    file the scene was read from; ``mapping`` the document after overrides.
-    """
-
-    rig: RigParameters
-    initial_state: PlantState
-    excitation: ExcitationSpec
-    pll: Any
-    pll_mapping: dict | None
-    t0: float
-    duration: float
-    sample_rate: float
-    description: str
-    source: str
-    mapping: dict
-
-    @property
-    def name(self) -> str:
-        return Path(self.source).stem
-
-    def excitation_segments(self) -> list[ExcitationSegment]:
-        """The open-loop segments from t0 (none for free decay and for PLL mode)."""
-        spec = self.excitation
-        if spec.mode != "fixed":
-            return []
-        amplitude = self.rig.E_from_G(spec.G)
-        omega = self.rig.omega_from_Omega(spec.Omega)
-        return [ExcitationSegment(self.t0, amplitude, spec.phase, omega)]
-
-    def as_mapping(self) -> dict:
-        """The scene document with every override applied (a deep copy)."""
-        return copy.deepcopy(self.mapping)
-
-
-# --- locating scenes ---
-def _shipped_dir():
-    return resources.files("vines_experiment") / "scenes"
-
-
-def shipped_scenes() -> dict[str, str]:
-    """Names of the scenes shipped with the package -> their one-line description."""
-    import yaml
-
-    scenes = {}
-    for entry in sorted(_shipped_dir().iterdir(), key=lambda e: e.name):
-        if entry.name.endswith(".yaml"):
-            try:
-                document = yaml.safe_load(entry.read_text()) or {}
-            except yaml.YAMLError:
-                document = {}
-            description = document.get("description", "") if isinstance(document, dict) else ""
-            scenes[entry.name[: -len(".yaml")]] = str(description)
-    return scenes
-
-
-def resolve_scene(name_or_path: str | Path) -> Path:
-    """A scene file path, or the shipped scene of that name (with or without .yaml)."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    name = path.name[: -len(".yaml")] if path.name.endswith(".yaml") else path.name
-    candidate = _shipped_dir() / f"{name}.yaml"
-    if str(path) == path.name and candidate.is_file():
-        return Path(str(candidate))
-    shipped = ", ".join(shipped_scenes()) or "none"
-    raise SceneError(
-        f"no scene file {str(name_or_path)!r} and no shipped scene of that name "
-        f"(shipped: {shipped})"
-    )
-
-
-# --- reading and overriding ---
-def apply_override(document: dict, assignment: str) -> None:
-    """Apply one ``dotted.key=value`` override in place (value parsed as YAML)."""
-    import yaml
-
-    key, sep, text = assignment.partition("=")
-    key = key.strip()
-    if not sep or not key:
-        raise SceneError(f"--set expects KEY=VALUE, got {assignment!r}")
-    try:
-        value = yaml.safe_load(text) if text.strip() else None
-    except yaml.YAMLError as exc:
-        raise SceneError(f"--set {key}: value {text!r} is not valid YAML: {exc}") from None
-    parts = key.split(".")
-    node = document
-    for depth, part in enumerate(parts[:-1]):
-        child = node.get(part)
-        if child is None:
-            child = node[part] = {}
-        if not isinstance(child, dict):
-            where = ".".join(parts[: depth + 1])
-            raise SceneError(f"--set {key}: {where} is not a mapping")
-        node = child
-    node[parts[-1]] = value
-
-
-def load_scene(name_or_path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Scene:
-    """Read, override and validate a scene file or shipped scene."""
-    import yaml
-
-    path = resolve_scene(name_or_path)
-    try:
-        document = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise SceneError(f"scene {path} is not valid YAML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SceneError(f"cannot read scene {path}: {exc}") from None
-    if document is None:
-        document = {}
-    if not isinstance(document, dict):
-        raise SceneError(f"scene {path} must be a mapping of {', '.join(SCENE_KEYS)}")
-    for assignment in overrides:
-        apply_override(document, assignment)
-    return parse_scene(document, source=str(path))
-
-
-def parse_scene(document: dict, source: str = "<scene>") -> Scene:
-    """Validate a scene document (already overridden)."""
-    _check_keys(document, SCENE_KEYS, "scene")
-    rig = _parse_rig(document.get("rig"))
-    excitation = _parse_excitation(document.get("excitation"))
-    pll_mapping = document.get("pll")
-    if excitation.mode == "pll":
-        pll_mapping = _mapping(pll_mapping, "pll") if pll_mapping is not None else {}
-        from vines_pll_node.config import parse_pll_section
-
-        pll = parse_pll_section(pll_mapping, rig)
-    elif pll_mapping is not None:
-        raise SceneError(f"pll: only allowed with excitation.mode pll, not {excitation.mode!r}")
-    else:
-        pll = None
-    duration = _number(document.get("duration"), "duration", minimum=0.0, strict=True)
-    t0 = _number(document.get("t0", 0.0), "t0")
-    output = _mapping(document.get("output") or {}, "output")
-    _check_keys(output, OUTPUT_KEYS, "output")
-    sample_rate = _number(output.get("sample_rate", 0.0) or 0.0, "output.sample_rate", 0.0)
-    description = document.get("description", "")
-    if not isinstance(description, str):
-        raise SceneError("description must be a string")
-    return Scene(
-        rig=rig,
-        initial_state=_parse_initial(document.get("initial"), rig),
-        excitation=excitation,
-        pll=pll,
-        pll_mapping=copy.deepcopy(pll_mapping),
-        t0=t0,
-        duration=duration,
-        sample_rate=sample_rate,
-        description=description,
-        source=source,
-        mapping=copy.deepcopy(document),
-    )
-
-
-# --- validation helpers ---
-def _mapping(value: Any, where: str) -> dict:
-    if not isinstance(value, dict):
-        raise SceneError(f"{where} must be a mapping, got {value!r}")
-    return value
-
-
-def _check_keys(mapping: dict, allowed, where: str) -> None:
-    unknown = sorted(str(k) for k in mapping if k not in allowed)
-    if unknown:
-        raise SceneError(
-            f"unknown key(s) {', '.join(unknown)} in {where}; allowed: {', '.join(allowed)}"
-        )
 
 
 def _number(value: Any, where: str, minimum: float | None = None, strict: bool = False) -> float:
@@ -241,54 +68,346 @@ def _number(value: Any, where: str, minimum: float | None = None, strict: bool =
     return value
 
 
-def _parse_rig(section: Any) -> RigParameters:
-    if section is None:
-        return TABLE1
-    section = _mapping(section, "rig")
-    _check_keys(section, tuple(TABLE1.as_dict()), "rig")
-    values = {k: _number(v, f"rig.{k}") for k, v in section.items()}
-    return RigParameters.from_mapping({**TABLE1.as_dict(), **values})
+# --- the sections that are not a core's own settings ---------------------------------------
+@dataclass(frozen=True)
+class ExcitationSettings:
+    """The ``excitation:`` section: mode free, fixed (G, Omega, phase) or pll (G)."""
+
+    mode: str = setting("free", "free (no drive), fixed (G, Omega, phase) or pll (G).")
+    G: float = setting(0.0, "Normalized forcing level G = E/(eps b) (3).")
+    Omega: float = setting(1.0, "Fixed mode: normalized forcing frequency omega/omega0.")
+    phase: float = setting(0.0, "Fixed mode: phase of e at t0.", "rad")
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mode, str) or self.mode not in EXCITATION_KEYS:
+            raise SceneError(
+                f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {self.mode!r}"
+            )
+        # the PLL's level must be > 0 (it sets the loop's amplitude); fixed forcing may be zero
+        G = _number(self.G, "excitation.G", minimum=0.0, strict=self.mode == "pll")
+        Omega = _number(self.Omega, "excitation.Omega", minimum=0.0, strict=True)
+        object.__setattr__(self, "G", G)
+        object.__setattr__(self, "Omega", Omega)
+        object.__setattr__(self, "phase", _number(self.phase, "excitation.phase"))
+
+    def as_mapping(self) -> dict[str, Any]:
+        """The keys that apply to this mode."""
+        return {key: getattr(self, key) for key in EXCITATION_KEYS[self.mode]}
 
 
-def _parse_excitation(section: Any) -> ExcitationSpec:
+@dataclass(frozen=True)
+class NormalizedInitial:
+    """The initial state in the barycentric coordinates (4)-(6), primes d/dtau."""
+
+    v: float = setting(0.0, "v = (q1 + eps q2)/b.")
+    w: float = setting(0.0, "w = (q1 - q2)/b.")
+    v_prime: float = setting(0.0, "dv/dtau.")
+    w_prime: float = setting(0.0, "dw/dtau.")
+
+
+@dataclass(frozen=True)
+class InitialSettings:
+    """The ``initial:`` section: SI state, or ``normalized`` (v, w, v', w')."""
+
+    q1: float = setting(0.0, "Primary displacement.", "m")
+    q1_dot: float = setting(0.0, "Primary velocity.", "m/s")
+    q2: float = setting(0.0, "Particle displacement (absolute).", "m")
+    q2_dot: float = setting(0.0, "Particle velocity (absolute).", "m/s")
+    normalized: NormalizedInitial | None = None
+
+
+@dataclass(frozen=True)
+class OutputSettings:
+    """The ``output:`` section."""
+
+    sample_rate: float = setting(0.0, "Output samples per second; 0: none.", "Hz")
+
+    def __post_init__(self) -> None:
+        rate = _number(self.sample_rate or 0.0, "output.sample_rate", 0.0)
+        object.__setattr__(self, "sample_rate", rate)
+
+
+_DEFAULT_PLL = PLLConfig()
+_DEFAULT_END = EndSettings()
+
+
+@dataclass(frozen=True)
+class SceneSchema:
+    """Every key of a scene file (the layout of :func:`schema`; a Scene is its validated form)."""
+
+    description: str = setting("", "One line for `vines simulate --list`.")
+    rig: RigParameters = TABLE1
+    initial: InitialSettings = InitialSettings()
+    excitation: ExcitationSettings = ExcitationSettings()
+    pll: PLLConfig = _DEFAULT_PLL
+    end: EndSettings = _DEFAULT_END
+    t0: float = setting(0.0, "Start time.", "s")
+    duration: float = setting(0.0, "Hard upper bound of the scene's length.", "s")
+    output: OutputSettings = OutputSettings()
+
+
+def schema() -> list[SchemaEntry]:
+    """Every scene setting as a dotted key with type, default and doc (ROS parameters)."""
+    return schema_entries(SceneSchema)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene; ``pll`` is None unless ``excitation.mode`` is pll."""
+
+    rig: RigParameters
+    initial_state: PlantState
+    excitation: ExcitationSettings
+    pll: PLLConfig | None
+    end: EndSettings
+    t0: float
+    duration: float
+    output: OutputSettings
+    description: str = ""
+    source: str = "<scene>"
+
+    @property
+    def name(self) -> str:
+        return Path(self.source).stem
+
+    @property
+    def sample_rate(self) -> float:
+        return self.output.sample_rate
+
+    @property
+    def t_limit(self) -> float:
+        """t0 + duration: the scene's hard end."""
+        return self.t0 + self.duration
+
+    def excitation_segments(self) -> list[ExcitationSegment]:
+        """The open-loop segments from t0 (none for free decay and for PLL mode)."""
+        spec = self.excitation
+        if spec.mode != "fixed":
+            return []
+        amplitude = self.rig.E_from_G(spec.G)
+        omega = self.rig.omega_from_Omega(spec.Omega)
+        return [ExcitationSegment(self.t0, amplitude, spec.phase, omega)]
+
+    def as_mapping(self) -> dict[str, Any]:
+        """The validated scene as a scene document (initial state in SI, exact floats)."""
+        state = self.initial_state
+        document: dict[str, Any] = {
+            "description": self.description,
+            "rig": self.rig.as_dict(),
+            "initial": {k: getattr(state, k) for k in SI_STATE_KEYS},
+            "excitation": self.excitation.as_mapping(),
+            "end": dataclasses.asdict(self.end),
+            "t0": self.t0,
+            "duration": self.duration,
+            "output": dataclasses.asdict(self.output),
+        }
+        if self.pll is not None:
+            document["pll"] = dataclasses.asdict(self.pll)
+        return document
+
+    def settings(self) -> dict[str, Any]:
+        """:meth:`as_mapping` as dotted keys (``rig.m``, ``pll.K_p``): the ROS parameters."""
+        from vines_msgs_py.settings import flatten
+
+        return flatten(self.as_mapping())
+
+
+# --- locating and reading scenes -----------------------------------------------------------
+def _shipped_dir():
+    return resources.files("vines_experiment") / "scenes"
+
+
+def shipped_scenes() -> dict[str, str]:
+    """Names of the scenes shipped with the package -> their one-line description."""
+    scenes = {}
+    for entry in sorted(_shipped_dir().iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".yaml"):
+            try:
+                document = parse_yaml(entry.read_text(), entry.name) or {}
+            except YamlInputError:
+                document = {}
+            description = document.get("description", "") if isinstance(document, dict) else ""
+            scenes[entry.name[: -len(".yaml")]] = str(description)
+    return scenes
+
+
+def resolve_scene(name_or_path: str | Path) -> Path:
+    """A scene file path, or the shipped scene of that name (with or without .yaml)."""
+    if not str(name_or_path):
+        raise SceneError("the scene name or path is empty")
+    path = Path(name_or_path)
+    if path.exists():
+        return path
+    name = path.name[: -len(".yaml")] if path.name.endswith(".yaml") else path.name
+    candidate = _shipped_dir() / f"{name}.yaml"
+    if str(path) == path.name and candidate.is_file():
+        return Path(str(candidate))
+    shipped = ", ".join(shipped_scenes()) or "none"
+    raise SceneError(
+        f"no scene file {str(name_or_path)!r} and no shipped scene of that name "
+        f"(shipped: {shipped})"
+    )
+
+
+def read_scene_document(name_or_path: str | Path) -> tuple[dict, str]:
+    """The scene document of a scene file, a params file or a shipped scene; and its path."""
+    path = resolve_scene(name_or_path)
+    try:
+        document = read_yaml_file(path, "scene")
+    except YamlInputError as exc:
+        raise SceneError(str(exc)) from None
+    document = {} if document is None else document
+    if not isinstance(document, dict):
+        raise SceneError(f"scene {path} must be a mapping of {', '.join(SCENE_KEYS)}")
+    return from_params_layout(document, str(path)), str(path)
+
+
+def from_params_layout(document: dict, where: str) -> dict:
+    """A ROS params file (``<node>: ros__parameters: {...}``) as a scene document: its
+    sections merged in file order (``/**`` included), applied as overrides to the scene its
+    ``scene`` parameter names (default: the default scene). Other documents are returned
+    as they are."""
+    sections = list(document.values())
+    if not sections or not all(isinstance(s, dict) and "ros__parameters" in s for s in sections):
+        return document
+    from vines_msgs_py.settings import flatten
+
+    flat: dict[str, Any] = {}
+    for section in sections:
+        parameters = section["ros__parameters"] or {}
+        if not isinstance(parameters, dict):
+            raise SceneError(f"{where}: ros__parameters must be a mapping, got {parameters!r}")
+        flat.update(flatten(parameters))
+    base_name = flat.pop("scene", DEFAULT_SCENE)
+    if not isinstance(base_name, str) or Path(str(base_name)).resolve() == Path(where).resolve():
+        raise SceneError(f"{where}: the scene parameter must name another scene")
+    base = read_scene_document(base_name)[0] if base_name else {}
+    for key, value in flat.items():
+        if key.split(".")[0] in SCENE_KEYS:
+            set_key(base, key, value)
+    return base
+
+
+# --- overrides -------------------------------------------------------------------------------
+def parse_assignment(assignment: str) -> tuple[str, Any]:
+    """``dotted.key=value`` -> (key, value), the value read as YAML 1.2."""
+    key, sep, text = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise SceneError(f"--set expects KEY=VALUE, got {assignment!r}")
+    try:
+        value = parse_yaml(text, f"--set {key}") if text.strip() else None
+    except YamlInputError as exc:
+        raise SceneError(str(exc)) from None
+    return key, value
+
+
+def set_key(document: dict, key: str, value: Any) -> None:
+    """Set ``dotted.key`` in a scene document in place (sections created as needed)."""
+    parts = key.split(".")
+    if any(not part for part in parts):
+        raise SceneError(f"{key!r} is not a dotted key")
+    node = document
+    for depth, part in enumerate(parts[:-1]):
+        child = node.get(part)
+        if child is None:
+            child = node[part] = {}
+        if not isinstance(child, dict):
+            where = ".".join(parts[: depth + 1])
+            raise SceneError(f"{key}: {where} is not a mapping")
+        node = child
+    node[parts[-1]] = value
+
+
+def apply_override(document: dict, assignment: str) -> None:
+    """Apply one ``--set dotted.key=value`` in place."""
+    set_key(document, *parse_assignment(assignment))
+
+
+def load_scene(
+    name_or_path: str | Path = DEFAULT_SCENE,
+    overrides: list[str] | tuple[str, ...] = (),
+    values: dict[str, Any] | None = None,
+) -> Scene:
+    """Read a scene (file, params file or shipped name), apply ``--set`` overrides and typed
+    ``values`` (dotted keys, e.g. ROS parameters), validate once."""
+    document, source = read_scene_document(name_or_path)
+    for assignment in overrides:
+        apply_override(document, assignment)
+    for key, value in (values or {}).items():
+        set_key(document, key, value)
+    return parse_scene(document, source=source)
+
+
+def parse_scene(document: dict, source: str = "<scene>") -> Scene:
+    """Validate a scene document (already overridden)."""
+    check_keys(document, SCENE_KEYS, "scene", SceneError)
+    section = _section(document, "rig")
+    rig = from_mapping(RigParameters, {**TABLE1.as_dict(), **section}, "rig", SceneError)
+    excitation = _parse_excitation(document.get("excitation"))
+    pll_mapping = document.get("pll")
+    if excitation.mode == "pll":
+        pll: PLLConfig | None = parse_pll_section(_section(document, "pll"), rig)
+    elif pll_mapping is not None:
+        raise SceneError(f"pll: only allowed with excitation.mode pll, not {excitation.mode!r}")
+    else:
+        pll = None
+    description = document.get("description", "")
+    if not isinstance(description, str):
+        raise SceneError("description must be a string")
+    return Scene(
+        rig=rig,
+        initial_state=_parse_initial(document.get("initial"), rig),
+        excitation=excitation,
+        pll=pll,
+        end=from_mapping(EndSettings, document.get("end"), "end", SceneError),
+        t0=_number(document.get("t0", 0.0), "t0"),
+        duration=_number(document.get("duration"), "duration", minimum=0.0, strict=True),
+        output=from_mapping(OutputSettings, document.get("output"), "output", SceneError),
+        description=description,
+        source=source,
+    )
+
+
+def _section(document: dict, name: str) -> dict:
+    value = document.get(name)
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        raise SceneError(f"{name} must be a mapping, got {value!r}")
+    return copy.deepcopy(value)
+
+
+def _parse_excitation(section: Any) -> ExcitationSettings:
     if section is None:
-        return ExcitationSpec("free")
-    section = _mapping(section, "excitation")
+        return ExcitationSettings("free")
+    if not isinstance(section, dict):
+        raise SceneError(f"excitation must be a mapping, got {section!r}")
     mode = section.get("mode")
     if not isinstance(mode, str) or mode not in EXCITATION_KEYS:
         raise SceneError(
             f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {mode!r}"
         )
-    _check_keys(section, EXCITATION_KEYS[mode], f"excitation (mode {mode})")
-    if mode == "free":
-        return ExcitationSpec("free")
-    # the PLL's level must be > 0 (it sets the loop's amplitude); fixed forcing may be zero
-    G = _number(section.get("G"), "excitation.G", minimum=0.0, strict=mode == "pll")
-    if mode == "pll":
-        return ExcitationSpec("pll", G=G)
-    Omega = _number(section.get("Omega"), "excitation.Omega", minimum=0.0, strict=True)
-    phase = _number(section.get("phase", 0.0), "excitation.phase")
-    return ExcitationSpec("fixed", G=G, Omega=Omega, phase=phase)
+    check_keys(section, EXCITATION_KEYS[mode], f"excitation (mode {mode})", SceneError)
+    if mode != "free" and section.get("G") is None:
+        raise SceneError("excitation.G is required")
+    if mode == "fixed" and section.get("Omega") is None:
+        raise SceneError("excitation.Omega is required")
+    return ExcitationSettings(**section)
 
 
 def _parse_initial(section: Any, rig: RigParameters) -> PlantState:
-    if section is None:
-        return PlantState(0.0, 0.0, 0.0, 0.0)
-    section = _mapping(section, "initial")
-    if "normalized" in section:
-        if len(section) > 1:
+    settings = from_mapping(InitialSettings, section, "initial", SceneError)
+    if settings.normalized is not None:
+        given = {k for k in SI_STATE_KEYS if k in (section or {})}
+        if given:
             raise SceneError("initial: give either q1, q1_dot, q2, q2_dot or normalized, not both")
-        normalized = _mapping(section["normalized"], "initial.normalized")
-        _check_keys(normalized, NORMALIZED_STATE_KEYS, "initial.normalized")
-        values = [
-            _number(normalized.get(k, 0.0), f"initial.normalized.{k}")
-            for k in NORMALIZED_STATE_KEYS
-        ]
+        n = settings.normalized
+        values = [_number(getattr(n, k), f"initial.normalized.{k}") for k in NORMALIZED_STATE_KEYS]
         state = PlantState(*rig.from_normalized_state(*values))
         where = "initial.normalized.w"
     else:
-        _check_keys(section, (*SI_STATE_KEYS, "normalized"), "initial")
-        state = PlantState(*(_number(section.get(k, 0.0), f"initial.{k}") for k in SI_STATE_KEYS))
+        state = PlantState(*(_number(getattr(settings, k), f"initial.{k}") for k in SI_STATE_KEYS))
         where = "initial: q1 - q2"
     if abs(state.relative_displacement) > rig.b * (1.0 + CONTACT_TOLERANCE):
         raise SceneError(

@@ -19,3 +19,10 @@ def finite_number(name: str, value: Any, error: type[VinesError] = VinesError) -
     if not math.isfinite(value):
         raise error(f"{name} must be finite, got {value}")
     return value
+
+
+def json_safe(values: dict[str, Any]) -> dict[str, Any]:
+    """JSON has no inf or NaN: such floats become None (null)."""
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()
+    }

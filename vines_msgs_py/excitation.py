@@ -68,3 +68,27 @@ class ExcitationSegment:
         if not math.isfinite(t):
             raise ExcitationError("a constant non-zero base displacement has no zero crossing")
         return ExcitationSegment(t_start=t, amplitude=0.0, phase=0.0, omega=0.0)
+
+
+DRIVE_STATES = ("driving", "released", "cannot_lock")
+"""The controller's verdict after a step: still driving (or waiting for the release zero
+crossing), released into free decay, or given up (excitation off, the run ends)."""
+
+
+@dataclass(frozen=True)
+class ExcitationCommand:
+    """The controller's answer to the measurement at ``t_control`` [s]: the segments that hold
+    from then on (maybe none) and its verdict (:data:`DRIVE_STATES`)."""
+
+    t_control: float
+    drive_state: str
+    segments: tuple[ExcitationSegment, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.drive_state not in DRIVE_STATES:
+            raise ExcitationError(
+                f"drive_state must be one of {', '.join(DRIVE_STATES)}, got {self.drive_state!r}"
+            )
+        t = finite_number("command t_control", self.t_control, ExcitationError)
+        object.__setattr__(self, "t_control", t)
+        object.__setattr__(self, "segments", tuple(self.segments))

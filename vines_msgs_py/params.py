@@ -14,13 +14,13 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import asdict, dataclass, fields
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
+from vines_msgs_py.settings import setting
 
 EPSILON_SMALL_LIMIT = 0.1
 """Above this mass ratio the first-order multiple scales analysis is not reliable."""
@@ -49,12 +49,12 @@ def _check_positive(name: str, value: Any, unit: str) -> float:
 class RigParameters:
     """Physical LO-VI NES parameters in SI units; validated on construction."""
 
-    M: float = 3.807
-    c: float = 2.53
-    k: float = 11.68e3
-    m: float = 0.032
-    b: float = 0.015
-    r: float = 0.65
+    M: float = setting(3.807, "Primary (LO) mass.", "kg")
+    c: float = setting(2.53, "Primary damping.", "N s/m")
+    k: float = setting(11.68e3, "Primary stiffness.", "N/m")
+    m: float = setting(0.032, "Particle (NES) mass.", "kg")
+    b: float = setting(0.015, "Half the cavity width: contact at |q1 - q2| = b (2).", "m")
+    r: float = setting(0.65, "Newton's coefficient of restitution (2).")
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -199,85 +199,3 @@ TABLE1 = RigParameters()
 
 FIG9_NORMALIZED_STATE = (1.3501, -0.6667, 0.0602, 0.0602)
 """(v0, w0, v0', w0') of Fig. 9: the initial state of the paper's experiment (Table 2)."""
-
-
-def flatten_ros_parameters(tree: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested ROS parameter dicts -> dotted names, as ROS does for params files."""
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f"{prefix}{key}"
-        if isinstance(value, dict):
-            flat.update(flatten_ros_parameters(value, prefix=f"{name}."))
-        else:
-            flat[name] = value
-    return flat
-
-
-def read_params_file(path: str | Path, node_name: str | None = None) -> dict[str, Any]:
-    """Read a ROS params file (``<node>: ros__parameters: ...``) into dotted names.
-
-    Parameters under ``/**`` apply to every node; the named node's own section overrides them.
-    With ``node_name=None`` every section is merged in file order.
-    """
-    import yaml
-
-    path = Path(path)
-    try:
-        document = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"params file not found: {path}") from None
-    except yaml.YAMLError as exc:
-        raise ParameterError(f"params file {path} is not valid YAML: {exc}") from None
-    if not isinstance(document, dict):
-        raise ParameterError(f"params file {path} must map node names to 'ros__parameters'")
-    merged: dict[str, Any] = {}
-    for section_name, section in document.items():
-        if not isinstance(section, dict) or "ros__parameters" not in section:
-            raise ParameterError(
-                f"params file {path}: section {section_name!r} has no 'ros__parameters'"
-            )
-        name = str(section_name).lstrip("/")
-        if node_name is None or name in ("**", node_name):
-            merged.update(flatten_ros_parameters(section["ros__parameters"] or {}))
-    return merged
-
-
-def rig_from_flat(flat: dict[str, Any], base: RigParameters = TABLE1) -> RigParameters:
-    """Apply the ``rig.<name>`` entries of a dotted parameter dict onto ``base``."""
-    values = base.as_dict()
-    overrides = {k[len("rig.") :]: v for k, v in flat.items() if k.startswith("rig.")}
-    values.update(overrides)
-    return RigParameters.from_mapping(values)
-
-
-def load_rig(params_file: str | Path | None = None, **overrides: float | None) -> RigParameters:
-    """Table 1, then a params file's ``rig.*`` entries, then explicit overrides (e.g. CLI flags)."""
-    rig = TABLE1
-    if params_file is not None:
-        rig = rig_from_flat(read_params_file(params_file), rig)
-    given = {k: v for k, v in overrides.items() if v is not None}
-    if given:
-        rig = RigParameters.from_mapping({**rig.as_dict(), **given})
-    return rig
-
-
-def add_rig_arguments(parser) -> None:
-    """Add ``--params FILE`` and one flag per physical parameter to an argparse parser."""
-    group = parser.add_argument_group("rig parameters (SI; default: the paper's Table 1)")
-    group.add_argument("--params", metavar="FILE", help="ROS params file with rig.* entries")
-    for name, unit in (("M", "kg"), ("c", "N s/m"), ("k", "N/m"), ("m", "kg"), ("b", "m")):
-        group.add_argument(f"--{name}", type=float, metavar="X", help=f"{name} [{unit}]")
-    group.add_argument("--r", type=float, metavar="X", help="coefficient of restitution [-]")
-
-
-def rig_from_args(args) -> RigParameters:
-    """The rig selected by the :func:`add_rig_arguments` flags."""
-    return load_rig(
-        args.params,
-        M=args.M,
-        c=args.c,
-        k=args.k,
-        m=args.m,
-        b=args.b,
-        r=args.r,
-    )

@@ -20,6 +20,8 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
+from vines_msgs_py.excitation import DRIVE_STATES
+
 JOINT_NAMES = ("primary", "particle")
 SHAKER = "shaker"
 NS_PER_S = 1_000_000_000
@@ -255,11 +257,6 @@ class SegmentRecord(NamedTuple):
     amplitude: float
     phase: float
     omega: float
-
-
-DRIVE_STATES = ("driving", "released", "cannot_lock")
-"""The controller's verdict after a step: still driving (or waiting for the release zero
-crossing), released into free decay, or given up (excitation off, the run ends)."""
 
 
 class Command(NamedTuple):

@@ -208,6 +208,7 @@ class SettleDetector:
     def spread(self) -> float:
         """Relative spread of the amplitude over the window (inf until the window is full)."""
         values = self._amplitudes
+        assert values.maxlen is not None  # set in __init__
         if len(values) < values.maxlen:
             return math.inf
         return (max(values) - min(values)) * len(values) / sum(values)
@@ -234,6 +235,7 @@ class ModulationDetector:
     @property
     def index(self) -> float:
         values = self._amplitudes
+        assert values.maxlen is not None  # set in __init__
         if len(values) < values.maxlen:
             return 0.0
         items = list(values)

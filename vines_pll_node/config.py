@@ -14,6 +14,7 @@ from typing import Any
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import RigParameters
+from vines_msgs_py.settings import setting
 
 
 class PLLConfigError(VinesError, ValueError):
@@ -29,50 +30,46 @@ DETECTORS = ("phasor", "product", "product_normalized")
 class PLLConfig:
     """Every parameter of the phase-resonance PLL (Fig. 6)."""
 
-    preset: str = "default"
-    """Name of the preset the values started from (a label: preset() applies its values)."""
-    Omega_L: float = 2.0
-    """Low-pass cut-off (85) [1/tau]."""
-    K_p: float = 0.1
-    """Proportional gain of (87) [frequency per detector unit]."""
-    K_I: float = 0.004
-    """Integral gain of (87) [frequency per detector unit per tau]."""
-    Omega_VCO: float = 1.0
-    """VCO centre frequency (89), normalized by omega0."""
-    control_rate: float = 100.0
-    """Control steps per second [Hz]."""
-    reference: str = "barycentric"
-    """Measured signal: barycentric v = (q1 + eps q2)/b, or q1/b."""
-    phase_reference: str = "displacement"
-    """Excitation phase that must lead v by pi/2: base displacement e (82) or force k e + c e'."""
-    detector: str = "phasor"
-    """Loop error signal: one-period phasor (default), the product (83), or (83) normalized."""
-    initial_phase: float | str = "aligned"
-    """VCO phase at t0 [rad], or "aligned": phase error zero for the measured state at t0."""
-    lock_tolerance: float = math.radians(1.0)
-    """Lock band on the measured phase error [rad]."""
-    lock_periods: int = 20
-    """Consecutive VCO periods inside the band for lock."""
-    settle_tolerance: float = 1e-3
-    """Relative spread of the fundamental's amplitude allowed over settle_periods."""
-    settle_periods: int = 20
-    modulation_tolerance: float = 0.05
-    """Back-and-forth amplitude motion (relative) over modulation_periods: cannot lock."""
-    modulation_periods: int = 40
-    existence_check: bool = True
-    """cannot_lock at once when no phase resonance on the 2-IPP branch exists for G (pll.py)."""
-    lock_timeout: float = 30.0
-    """Seconds from start without lock: cannot lock."""
-    settle_timeout: float = 120.0
-    """Seconds from start without settle: cannot lock."""
-    release_on_settle: bool = True
-    """Switch the excitation off at the zero crossing after settle (False: keep driving)."""
-    decay_duration: float = 30.0
-    """Free decay after release [s] (the scene's duration is the hard bound)."""
-    inactive_amplitude: float = 0.1
-    """Decay ends when the amplitude sqrt(v^2 + v'^2) is below this (normalized by b) ..."""
-    inactive_periods: int = 10
-    """... and no impact happened for this many linear periods."""
+    preset: str = setting(
+        "default", "Preset the values started from: default (docs/pll.md) or table2 (Table 2)."
+    )
+    Omega_L: float = setting(2.0, "Low-pass cut-off (85).", "1/tau")
+    K_p: float = setting(0.1, "Proportional gain of (87), frequency per detector unit.")
+    K_I: float = setting(0.004, "Integral gain of (87), frequency per detector unit and tau.")
+    Omega_VCO: float = setting(1.0, "VCO centre frequency (89), normalized by omega0.")
+    control_rate: float = setting(100.0, "Control steps per second.", "Hz")
+    reference: str = setting(
+        "barycentric", "Measured signal: barycentric v = (q1 + eps q2)/b, or q1 (q1/b)."
+    )
+    phase_reference: str = setting(
+        "displacement", "Phase that must lead v by pi/2: displacement e (82) or force k e + c e'."
+    )
+    detector: str = setting(
+        "phasor", "Loop error: one-period phasor, the product (83), or (83) normalized."
+    )
+    initial_phase: float | str = setting(
+        "aligned", "VCO phase at t0, or aligned: zero phase error for the state at t0.", "rad"
+    )
+    lock_tolerance: float = setting(
+        math.radians(1.0), "Lock band on the measured phase error.", "rad"
+    )
+    lock_periods: int = setting(20, "Consecutive VCO periods inside the band for lock.")
+    settle_tolerance: float = setting(
+        1e-3, "Relative spread of the fundamental's amplitude allowed over settle_periods."
+    )
+    settle_periods: int = setting(20, "VCO periods of the settle window.")
+    modulation_tolerance: float = setting(
+        0.05, "Relative back-and-forth amplitude motion over modulation_periods: cannot lock."
+    )
+    modulation_periods: int = setting(40, "VCO periods of the modulation window.")
+    existence_check: bool = setting(
+        True, "cannot_lock at once when G is below the 2-IPP existence bound."
+    )
+    lock_timeout: float = setting(30.0, "Time from start without lock: cannot lock.", "s")
+    settle_timeout: float = setting(120.0, "Time from start without settle: cannot lock.", "s")
+    release_on_settle: bool = setting(
+        True, "Switch the excitation off at the zero crossing after settle (false: keep driving)."
+    )
 
     def __post_init__(self) -> None:
         for spec in _SPECS:
@@ -108,9 +105,6 @@ _SPECS = (
     _Spec("lock_timeout", "positive"),
     _Spec("settle_timeout", "positive"),
     _Spec("release_on_settle", "flag"),
-    _Spec("decay_duration", "nonnegative"),
-    _Spec("inactive_amplitude", "nonnegative"),
-    _Spec("inactive_periods", "count"),
 )
 
 

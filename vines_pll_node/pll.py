@@ -90,7 +90,7 @@ class PhaseLockedLoop:
             raise PLLConfigError(f"excitation G must be a finite number > 0, got {G!r}")
         config = self.config
         self.G = float(G)
-        self.amplitude_E = self.rig.E_from_G(self.G)
+        self.amplitude_E = float(self.rig.E_from_G(self.G))
         self.lock = LockDetector(config.lock_tolerance, config.lock_periods)
         self.settle = SettleDetector(config.settle_tolerance, config.settle_periods)
         self.modulation = ModulationDetector(config.modulation_tolerance, config.modulation_periods)
@@ -112,7 +112,7 @@ class PhaseLockedLoop:
     @property
     def sigma_c(self) -> float:
         """Detuning sigma_c = (Omega_c - 1)/eps (91)."""
-        return self.rig.sigma_from_Omega(self.vco.Omega)
+        return float(self.rig.sigma_from_Omega(self.vco.Omega))
 
     @property
     def C2(self) -> float:
@@ -274,7 +274,7 @@ class PhaseLockedLoop:
         marks = list(self._marks)[1:]
         amplitude = sum(m[2] for m in marks) / len(marks)
         phase_error = sum(m[3] for m in marks) / len(marks)
-        sigma = self.rig.sigma_from_Omega(Omega)
+        sigma = float(self.rig.sigma_from_Omega(Omega))
         return SettledPoint(t_last, Omega, sigma, amplitude * amplitude, phase_error)
 
     def _cannot_lock(self, t: float, reason: str) -> None:

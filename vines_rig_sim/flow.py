@@ -101,8 +101,20 @@ class Drive:
     P = gain e_hat, gain = (k + i c omega) / (k - mass omega^2 + i c omega).
     """
 
-    __slots__ = ("alpha", "amplitude", "gain", "lam", "lam2", "mu", "mu2", "omega", "omega_d")
-    __slots__ += ("omega_n", "span", "beat_growth")
+    __slots__ = (
+        "alpha",
+        "amplitude",
+        "beat_growth",
+        "gain",
+        "lam",
+        "lam2",
+        "mu",
+        "mu2",
+        "omega",
+        "omega_d",
+        "omega_n",
+        "span",
+    )
 
     def __init__(self, mass: float, c: float, k: float, amplitude: float, omega: float) -> None:
         check_underdamped(mass, c, k)
@@ -133,8 +145,26 @@ class Drive:
 class LinearFlow:
     """The oscillator's exact solution from (x0, v0) under one harmonic segment of e."""
 
-    __slots__ = ("P", "P_mu", "P_mu2", "Z", "Z_lam", "Z_lam2", "abs_P", "abs_Z", "drive")
-    __slots__ += ("bound_P2", "bound_P3", "bound_Z2", "bound_Z3", "e_hat", "lam", "mu", "v0", "x0")
+    __slots__ = (
+        "P",
+        "P_mu",
+        "P_mu2",
+        "Z",
+        "Z_lam",
+        "Z_lam2",
+        "abs_P",
+        "abs_Z",
+        "bound_P2",
+        "bound_P3",
+        "bound_Z2",
+        "bound_Z3",
+        "drive",
+        "e_hat",
+        "lam",
+        "mu",
+        "v0",
+        "x0",
+    )
 
     def __init__(
         self,

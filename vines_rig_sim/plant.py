@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from typing import Literal
 
 import numpy as np
 
@@ -176,7 +177,7 @@ class ImpactPlant:
             t_stop = phase.t0 + event[1] if event else horizon
             if t_stop >= next_time:  # this phase covers samples
                 final = event is None and horizon == t_end and t_switch > t_end
-                side = "right" if final else "left"
+                side: Literal["left", "right"] = "right" if final else "left"
                 stop_index = int(times.searchsorted(t_stop, side=side))
                 if stop_index > next_sample:
                     pieces.append((next_sample, stop_index, phase.sample_model()))

@@ -17,16 +17,15 @@ import time
 from typing import Any
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
 from vines_ros.bagio import ANALYSED_TOPICS, RunAssembler
-from vines_ros.node_process import declare_common_parameters, run_node_process
+from vines_ros.node_base import VinesNode
+from vines_ros.node_settings import AnalyzerSettings
 from vines_ros.recorder import Recorder, RecordingReport
 
-NODE_NAME = "vines_analyzer"
 END_TOPIC_OF_NODE = {"plant": topics.PLANT_EVENTS.name, "pll": topics.PLL_EVENTS.name}
 """Where each publishing node sends its ``end`` event."""
 END_GRACE = 5.0
@@ -36,26 +35,20 @@ CHECK_PERIOD = 0.05
 MESSAGE_CLASSES = {t.name: t.msg_class() for t in topics.ALL_TOPICS}
 
 
-class AnalyzerNode(Node):
-    """Recorder + live analysis; see the module docstring.
+class AnalyzerNode(VinesNode):
+    """Recorder + live analysis; see the module docstring. Parameters: the common ones,
+    ``record_dir`` (bag directory to create, required) and ``method`` (frequency estimator
+    of ``extract_backbone``)."""
 
-    Parameters (besides the common ones): ``record_dir`` (bag directory to create, required),
-    ``method`` (frequency estimator of ``extract_backbone``, default ``"default"``).
-    """
-
-    NODE_NAME = NODE_NAME
+    NODE_NAME = "vines_analyzer"
+    SETTINGS = AnalyzerSettings
+    WITH_SCENE = False
+    SUMMARY = "Records every vines topic into an MCAP bag and extracts the backbone (93)-(95)."
 
     def __init__(self, parameter_overrides=None, *, context=None) -> None:
-        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
-        declare_common_parameters(self)
-        self.declare_parameter("record_dir", "")
-        self.declare_parameter("method", "default")
-        record_dir = self.get_parameter("record_dir").value
-        if not record_dir:
-            raise VinesError("parameter record_dir (the bag directory to create) is required")
-        self.method = self.get_parameter("method").value
-        self.finished = False
-        self.exit_code = 0
+        super().__init__(parameter_overrides, context=context)
+        record_dir = self.settings.record_dir
+        self.method = self.settings.method
         self.recording: RecordingReport | None = None
         self.result: dict[str, Any] | None = None
         self._raw: list[tuple[str, bytes]] = []
@@ -114,7 +107,7 @@ class AnalyzerNode(Node):
         self.close()
         self.result = self._analyse()
         self._result_pub.publish(topics.BACKBONE.msg_class()(data=_json(self.result)))
-        self.finished = True
+        self.finish()
 
     def _analyse(self) -> dict[str, Any]:
         from vines_decay_analyzer.extraction import extract_backbone
@@ -158,7 +151,7 @@ def _json(value: Any) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """``vines-analyzer --ros-args --params-file FILE -p record_dir:=DIR``."""
-    return run_node_process(AnalyzerNode, argv)
+    return AnalyzerNode.main(argv)
 
 
 if __name__ == "__main__":

@@ -3,7 +3,9 @@ profile (200 ms lease announcement, 50 ms heartbeat), set before the first ``rcl
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
 from pathlib import Path
 
 FASTDDS_PROFILE = Path(__file__).with_name("fastdds_profile.xml")
@@ -28,3 +30,19 @@ def ros_environment(
 def apply_ros_environment(domain_id: int | None = None) -> None:
     """Set the vines DDS environment in this process (before the first ``rclpy.init``)."""
     os.environ.update(ros_environment(domain_id, base={}))
+
+
+@contextlib.contextmanager
+def ros_environment_applied(domain_id: int | None = None) -> Iterator[None]:
+    """The vines DDS environment in ``os.environ`` within the block, restored after it."""
+    changes = ros_environment(domain_id, base={})
+    previous = {name: os.environ.get(name) for name in changes}
+    os.environ.update(changes)
+    try:
+        yield
+    finally:
+        for name, value in previous.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value

@@ -14,8 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import shutil
 import subprocess
 import sys
 import tempfile
@@ -23,11 +21,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from vines_experiment.scene import Scene
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_ros.domain import pick_domain_id, reserve_domain_id
-from vines_ros.environment import ros_environment
+from vines_ros.domain import pick_domain_id
+from vines_ros.environment import ros_environment, ros_environment_applied
 from vines_ros.handshake import format_wait_for
+from vines_ros.signals import sigterm_as_keyboard_interrupt
 
 MODES = ("lockstep", "realtime")
 NODE_CLASSES = {
@@ -52,7 +52,7 @@ class RunError(VinesError):
 class RunPlan:
     """What one run starts: its nodes, their parameters and the start-up counts."""
 
-    scene_path: Path
+    scene: Scene
     mode: str = "lockstep"
     real_time_factor: float = 1.0
     nodes: tuple[str, ...] = ("plant",)
@@ -92,7 +92,6 @@ class RunPlan:
     def parameters(self, role: str) -> dict[str, object]:
         """ROS parameters of node ``role`` (docs/interfaces.md, "Node parameters")."""
         params: dict[str, object] = {
-            "scene": str(self.scene_path),
             "mode": self.mode,
             "real_time_factor": self.real_time_factor,
             "startup_timeout": self.startup_timeout,
@@ -104,6 +103,9 @@ class RunPlan:
             params["watchdog_timeout"] = self.watchdog_timeout
         if role == "analyzer":
             params["record_dir"] = str(self.record_dir)
+        else:  # the validated scene itself, key by key: nothing to re-read
+            params["scene"] = ""
+            params.update(self.scene.settings())
         return params
 
     def write_params_file(self, path: Path) -> Path:
@@ -112,8 +114,7 @@ class RunPlan:
 
         document = {}
         for role in self.nodes:
-            module = _node_module(role)
-            name = getattr(module, "NODE_NAME", f"vines_{role}")
+            name = getattr(_node_module(role), NODE_CLASSES[role][1]).NODE_NAME
             document[name] = {"ros__parameters": self.parameters(role)}
         path.write_text(yaml.safe_dump(document, sort_keys=False))
         return path
@@ -184,7 +185,7 @@ class RunResult:
         }
 
 
-class Progress:
+class RunStatusLine:
     """One status line on a TTY: phase, sim time, real-time factor (5 updates/s at most)."""
 
     def __init__(self, stream=None) -> None:
@@ -214,7 +215,7 @@ class Progress:
 def make_monitor(
     context,
     result: RunResult,
-    progress: Progress | None,
+    progress: RunStatusLine | None,
     watch_clock: bool,
     watch_backbone: bool = False,
 ):
@@ -273,7 +274,7 @@ def run_in_process(
     *,
     executor_kind: str = "events",
     timeout: float = 600.0,
-    progress: Progress | None = None,
+    progress: RunStatusLine | None = None,
     domain_id: int | None = None,
     context=None,
     executor=None,
@@ -284,17 +285,28 @@ def run_in_process(
     otherwise a fresh Context on its own domain id and an executor are made and shut down.
     """
     import rclpy
+
+    from vines_ros.spinning import make_executor
+
+    if context is not None:
+        return _run_nodes(plan, context, executor, timeout, progress)
+    domain_id = domain_id or pick_domain_id()
+    with sigterm_as_keyboard_interrupt(), ros_environment_applied(domain_id):
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain_id)
+        executor = make_executor(context, executor_kind)
+        try:
+            return _run_nodes(plan, context, executor, timeout, progress)
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+            rclpy.shutdown(context=context)
+
+
+def _run_nodes(plan, context, executor, timeout, progress) -> RunResult:
     from rclpy.parameter import Parameter
 
-    from vines_ros.signals import raise_keyboard_interrupt_on_sigterm
-    from vines_ros.spinning import BATCH_S, make_executor, spin_until
+    from vines_ros.spinning import BATCH_S, spin_until
 
-    owned = context is None
-    if owned:
-        raise_keyboard_interrupt_on_sigterm()
-        context = rclpy.Context()
-        rclpy.init(context=context, domain_id=domain_id or pick_domain_id())
-        executor = make_executor(context, executor_kind)
     result = RunResult()
     nodes = {}
     try:
@@ -329,9 +341,6 @@ def run_in_process(
                 node.close()
             executor.remove_node(node)
             node.destroy_node()
-        if owned:
-            executor.shutdown(timeout_sec=1.0)
-            rclpy.shutdown(context=context)
     return result
 
 
@@ -366,21 +375,26 @@ def run_processes(
     plan: RunPlan,
     *,
     timeout: float = 600.0,
-    progress: Progress | None = None,
+    progress: RunStatusLine | None = None,
     domain_id: int | None = None,
 ) -> RunResult:
     """Every node as its own process; the run monitor in this one."""
+    domain_id = domain_id or pick_domain_id()
+    with (
+        sigterm_as_keyboard_interrupt(),
+        ros_environment_applied(domain_id),
+        tempfile.TemporaryDirectory(prefix="vines-run-") as params_dir,
+    ):
+        return _run_processes(plan, timeout, progress, domain_id, Path(params_dir))
+
+
+def _run_processes(plan, timeout, progress, domain_id, params_dir: Path) -> RunResult:
     import rclpy
 
-    from vines_ros.environment import apply_ros_environment
     from vines_ros.shm import clean_dead_shared_memory
-    from vines_ros.signals import raise_keyboard_interrupt_on_sigterm
     from vines_ros.spinning import make_executor, spin_until
 
-    raise_keyboard_interrupt_on_sigterm()
-    domain_id = domain_id or pick_domain_id()
-    apply_ros_environment(domain_id)
-    params_file = plan.write_params_file(plan.scene_path.with_name("params.yaml"))
+    params_file = plan.write_params_file(params_dir / "params.yaml")
     result = RunResult()
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -432,183 +446,3 @@ def run_processes(
         if killed:  # a SIGKILLed process leaves its shared memory behind
             clean_dead_shared_memory()
     return result
-
-
-# --- the subcommand ----------------------------------------------------------------------
-def add_parser(subparsers) -> None:
-    parser = subparsers.add_parser(
-        "run",
-        help="run a scene over ROS 2 (default: the paper's experiment, lock-step)",
-        description=__doc__.split("\n\n")[0],
-    )
-    parser.add_argument(
-        "scene", nargs="?", help="scene file or shipped scene name (default: paper_experiment)"
-    )
-    parser.add_argument(
-        "--mode", choices=MODES, default="lockstep",
-        help="lockstep: deterministic, as fast as possible, sim time on /clock (default); "
-        "realtime: the plant follows the wall clock",
-    )  # fmt: skip
-    parser.add_argument(
-        "--real-time-factor", type=float, default=1.0, metavar="X",
-        help="realtime mode: plant time per wall time (sim time when not 1)",
-    )  # fmt: skip
-    parser.add_argument("--record", metavar="DIR", help="record an MCAP bag into DIR")
-    parser.add_argument("--processes", action="store_true", help="one process per node")
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a scene key"
-    )
-    parser.add_argument(
-        "--executor", choices=("events", "single"), default="events",
-        help="rclpy executor: EventsExecutor with finite spin timeouts (default, fastest) "
-        "or SingleThreadedExecutor",
-    )  # fmt: skip
-    parser.add_argument(
-        "--watchdog-timeout", type=float, metavar="S",
-        help="realtime mode: switch the drive off at its next zero crossing after S seconds "
-        "without a command (default: the plant node's parameter)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--timeout", type=float, default=600.0, metavar="S",
-        help="wall-clock limit of the whole run (default 600)",
-    )  # fmt: skip
-    parser.add_argument(
-        "--domain-id", type=int, metavar="N",
-        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random free one in 1-101)",
-    )  # fmt: skip
-    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.set_defaults(func=run_command)
-
-
-def plan_for_scene(scene, scene_path: Path, args) -> RunPlan:
-    nodes = ["plant"]
-    if scene.pll is not None:
-        nodes.append("pll")
-    if args.record:
-        nodes.append("analyzer")
-    if args.record and Path(args.record).exists():
-        raise RunError(f"--record {args.record}: exists already (the bag directory must be new)")
-    if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0.0):
-        raise RunError(f"--real-time-factor must be > 0, got {args.real_time_factor}")
-    return RunPlan(
-        scene_path=scene_path,
-        mode=args.mode,
-        real_time_factor=args.real_time_factor,
-        nodes=tuple(nodes),
-        record_dir=Path(args.record).resolve() if args.record else None,
-        watchdog_timeout=args.watchdog_timeout,
-    )
-
-
-def write_resolved_scene(scene, directory: Path) -> Path:
-    """The scene with every override applied, as the YAML all nodes read."""
-    import yaml
-
-    path = directory / "scene.yaml"
-    path.write_text(yaml.safe_dump(scene.as_mapping(), sort_keys=False))
-    return path
-
-
-def print_summary(summary: dict, stream=sys.stdout) -> None:
-    def seconds(value):
-        return "-" if value is None else f"{value:.6f} s"
-
-    if summary["interrupted"]:
-        print("vines run: interrupted, all nodes stopped", file=stream)
-    if summary["cannot_lock"]:
-        print(f"PLL cannot lock: {summary['cannot_lock_reason'] or 'see the events'}", file=stream)
-    elif summary["lock_time"] is not None:
-        print(
-            f"PLL locked at t = {seconds(summary['lock_time'])} "
-            f"(sigma_c = {summary['sigma_c_at_lock']:.4f}), "
-            + (
-                f"released at t = {seconds(summary['release_time'])}"
-                if summary["release_time"] is not None
-                else "not released before the scene's end (not settled yet)"
-            ),
-            file=stream,
-        )
-    if summary["watchdog"]:
-        watchdog = summary["watchdog"]
-        print(f"watchdog: excitation off at t = {seconds(watchdog['switch_off'])}", file=stream)
-    if summary["late_ticks"]:
-        late = summary["late_ticks"]
-        print(
-            f"late ticks: {int(late['count'])} of {int(late['ticks'])} "
-            f"(lateness p99 {late['lateness_p99'] * 1e3:.3f} ms)",
-            file=stream,
-        )
-    if summary["analyzer"]:
-        print_analyzer_summary(summary["analyzer"], stream)
-    rtf = summary["real_time_factor"]
-    if not math.isfinite(summary["sim_time_s"]):  # interrupted before the plant's end
-        print(f"{summary['impacts']} impacts", file=stream)
-        return
-    print(
-        f"{summary['impacts']} impacts; {summary['sim_time_s']:.3f} s simulated in "
-        f"{summary['wall_time_s']:.3f} s"
-        + (f" ({rtf:.1f}x real time)" if rtf else "")
-        + f"; {summary['total_wall_time_s']:.2f} s with start-up",
-        file=stream,
-    )
-
-
-def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
-    """The recording (bag, gaps) and the live backbone points of the analyzer node."""
-    if "messages" in analyzer:  # in-process: the recorder's own counts
-        received = sum(c["received"] for c in analyzer["messages"].values())
-        gaps = analyzer.get("gaps") or []
-        print(
-            f"recorded {received} messages into {analyzer.get('bag')}"
-            + (f"; GAPS: {gaps}" if gaps else " (no gap)"),
-            file=stream,
-        )
-    backbone = analyzer.get("backbone") or {}
-    if "error" in backbone:
-        print(f"backbone: {backbone['error']}", file=stream)
-        return
-    from vines_cli.backbone import format_report
-
-    print("backbone from the free decay (live analysis):", file=stream)
-    print(format_report(backbone), file=stream)
-
-
-def run_command(args) -> int:
-    from vines_cli.simulate import DEFAULT_SCENE
-    from vines_experiment.scene import load_scene
-
-    scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
-    domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None
-    if domain_id is not None and not 0 < domain_id <= 232:
-        raise RunError(f"the ROS domain id must lie in 1-232, got {domain_id}")
-    reservation = None
-    if domain_id is None:  # a random id no other vines run on this machine holds
-        reservation = reserve_domain_id()
-        domain_id = reservation.domain_id
-    directory = Path(tempfile.mkdtemp(prefix="vines-run-"))
-    progress = Progress()
-    try:
-        plan = plan_for_scene(scene, write_resolved_scene(scene, directory), args)
-        if args.processes:
-            result = run_processes(
-                plan, timeout=args.timeout, progress=progress, domain_id=domain_id
-            )
-        else:
-            result = run_in_process(
-                plan,
-                executor_kind=args.executor,
-                timeout=args.timeout,
-                progress=progress,
-                domain_id=domain_id,
-            )
-    finally:
-        progress.close()
-        shutil.rmtree(directory, ignore_errors=True)
-        if reservation is not None:
-            reservation.release()
-    summary = result.summary()
-    if args.json:
-        print(json.dumps(summary, allow_nan=True))
-    else:
-        print_summary(summary)
-    return 0

@@ -11,47 +11,40 @@ from __future__ import annotations
 import sys
 
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 
+from vines_experiment.closed_loop import PLLController
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.state import PlantState
-from vines_ros.handshake import StartupGate, wait_for_parameter
-from vines_ros.node_process import declare_common_parameters, run_node_process
+from vines_ros.handshake import StartupGate
+from vines_ros.node_base import VinesNode
+from vines_ros.node_settings import RunSettings
 from vines_ros.publishing import CountingPublisher, publish_end
 
-NODE_NAME = "vines_pll"
 STATUS_RATE = 10.0
 """Diagnostic status messages per second of (sim) time."""
 STATUS_LEVEL = {"cannot_lock": 2}
-
-
-def drive_state(phase: str) -> str:
-    """The command's verdict (topics.DRIVE_STATES) for a PhaseLockedLoop phase."""
-    return phase if phase in ("released", "cannot_lock") else "driving"
 
 
 class PLLNodeError(VinesError):
     """The scene gives the PLL node nothing to control."""
 
 
-class PLLNode(Node):
-    """Thin shell: measurement (t_n, state) -> ``PhaseLockedLoop.step`` -> command."""
+class PLLNode(VinesNode):
+    """Shell: measurement (t_n, state) -> ``PLLController.command`` -> command message."""
 
-    NODE_NAME = NODE_NAME
+    NODE_NAME = "vines_pll"
+    SETTINGS = RunSettings
+    SUMMARY = "The phase-resonance PLL (Sec. 5.1): measurement in, excitation command out."
 
     def __init__(self, parameter_overrides=None, *, context=None) -> None:
-        super().__init__(NODE_NAME, context=context, parameter_overrides=parameter_overrides or [])
-        from vines_experiment.closed_loop import pll_for_scene
-        from vines_experiment.scene import load_scene
-
-        declare_common_parameters(self)
-        scene = load_scene(self.get_parameter("scene").value)
+        super().__init__(parameter_overrides, context=context)
+        scene = self.scene
+        assert scene is not None
         if scene.pll is None:
             raise PLLNodeError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
-        self.pll = pll_for_scene(scene)
-        self.finished = False
-        self.exit_code = 0
+        self.controller = PLLController(scene)
+        self.pll = self.controller.pll
         self._status_every = max(1, round(scene.pll.control_rate / STATUS_RATE))
         self._events_sent = 0
         self._events_sent_this_step = False
@@ -62,9 +55,7 @@ class PLLNode(Node):
         self.status = CountingPublisher(self, topics.PLL_STATUS)
         self._outputs = [self.command, self.events, self.loop_record, self.status]
         self._gate = StartupGate(
-            self._outputs,
-            wait_for_parameter(self),
-            self.get_parameter("startup_timeout").value,
+            self._outputs, self.settings.wait_counts(), self.settings.startup_timeout
         )
         # raw: the plant's events (one per control step) are not decoded, only the end is
         self.create_subscription(
@@ -95,10 +86,12 @@ class PLLNode(Node):
     # --- one control step per measurement ---
     def _on_measurement(self, msg) -> None:
         sample = topics.decode_state(msg)
-        n, t_n = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
+        n, _ = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
         state = PlantState(sample.q1, sample.q1_dot, sample.q2, sample.q2_dot)
-        segments = self.pll.step(n, state)
-        self.command.publish(topics.encode_command(t_n, segments, drive_state(self.pll.phase)))
+        command = self.controller.command(n, state)
+        self.command.publish(
+            topics.encode_command(command.t_control, command.segments, command.drive_state)
+        )
         self._publish_new_events()
         status = self.pll.status()
         if self.loop_record.wanted:
@@ -129,14 +122,11 @@ class PLLNode(Node):
             return
         self._publish_status(self.pll.status())
         publish_end(self.events, self._outputs, self.pll.t)
-        self.finished = True
-
-    def close(self) -> None:
-        """Nothing to flush: every message is published as it is computed."""
+        self.finish()
 
 
 def main(argv: list[str] | None = None) -> int:
-    return run_node_process(PLLNode, argv)
+    return PLLNode.main(argv)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,7 @@ exist (a SIM point below C̃_min, a branch without resonance) the result is NaN,
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Literal, Protocol, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -26,6 +26,7 @@ from vines_msgs_py.errors import VinesError
 
 Branch = Literal["right", "left"]
 Array = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 
 PI = math.pi
 XI_MIN = (PI**2 + 4.0) / (PI**2 - 4.0)
@@ -283,7 +284,7 @@ def equilibria(R: float, lam: float, G: float, sigma: float) -> list[dict[str, f
         raise TheoryError(f"G must be > 0 for steady states, got {G}")
     A2, A1, A0 = A_coefficients(R, lam, sigma, G)
     roots = [float(B) for B in _positive_roots(*map(np.asarray, (A2, A1, A0))) if np.isfinite(B)]
-    states = []
+    states: list[dict[str, float | bool | str]] = []
     for B in sorted(roots):
         C2 = float(sim_C2(B, R))
         root = math.sqrt(C2)
@@ -383,7 +384,7 @@ def backbone_sigma(C2: ArrayLike, R: ArrayLike, branch: Branch = "right") -> Arr
     return _out(np.where(np.isnan(B), np.nan, sigma))
 
 
-def in_stable_range(C2: ArrayLike, R: ArrayLike, branch: Branch = "right") -> Array | bool:
+def in_stable_range(C2: ArrayLike, R: ArrayLike, branch: Branch = "right") -> BoolArray | bool:
     """Inside the stable part of the SIM per (56): right branch with C̃_min <= C̃ <= C̃_max.
 
     This is the paper's border from the impact-map analysis (the left branch is unstable); it
@@ -456,7 +457,7 @@ def _active_decay_rhs(C2: float, R: float, lam: float) -> float:
     """D1 C̃ of the free flow on the right branch (96)/(97)."""
     k = k_coefficients(R, lam)
     excess = max(C2 - float(C2_min(R)), 0.0)
-    return -k["k1"] * C2 - k["k2"] * math.sqrt(excess) - k["k3"]
+    return float(-k["k1"] * C2 - k["k2"] * math.sqrt(excess) - k["k3"])
 
 
 def _check_active_start(C2_0: float, R: float) -> float:
@@ -465,6 +466,14 @@ def _check_active_start(C2_0: float, R: float) -> float:
     if C2_0 < c2_min:
         raise TheoryError(f"C2_0 = {C2_0} is below the activation threshold C2_min = {c2_min}")
     return C2_0
+
+
+class _TerminalEvent(Protocol):
+    """An event function for solve_ivp; ``terminal``: integration stops at its first zero."""
+
+    terminal: bool
+
+    def __call__(self, t: float, y: Array) -> float: ...
 
 
 def _solve_active_decay(C2_0: float, R: float, lam: float, tau1_end: float, **options):
@@ -497,12 +506,13 @@ def active_phase_end(C2_0: float, R: float, lam: float) -> float:
     if rate <= 0.0:
         return math.inf
 
-    def reaches_threshold(_t, y):
+    def reaches_threshold(_t: float, y: Array) -> float:
         return y[0] - c2_min
 
-    reaches_threshold.terminal = True
+    event = cast(_TerminalEvent, reaches_threshold)  # solve_ivp reads the attribute set here
+    event.terminal = True
     bound = (C2_0 - c2_min) / rate
-    solution = _solve_active_decay(C2_0, R, lam, 2.0 * bound, events=reaches_threshold)
+    solution = _solve_active_decay(C2_0, R, lam, 2.0 * bound, events=event)
     return float(solution.t_events[0][0])
 
 

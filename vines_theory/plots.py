@@ -17,7 +17,8 @@ from vines_theory import closed_form as theory
 
 RESTITUTIONS = (0.2, 0.4, 0.65, 0.8, 0.95)
 EQUILIBRIA_COLOURS = ListedColormap(["#d9d9d9", "#9ecae1", "#3182bd"])  # 0, 1, 2 equilibria
-BRANCH_COLOURS = {"right": "tab:blue", "left": "tab:red"}  # as in Figs. 5, 11-14
+# as in Figs. 5, 11-14
+BRANCH_COLOURS: dict[theory.Branch, str] = {"right": "tab:blue", "left": "tab:red"}
 
 
 def _restitutions(rig: RigParameters) -> list[float]:
@@ -73,13 +74,18 @@ def plot_backbone(rig: RigParameters, G: float | None = None) -> Figure:
     ax.plot([], [], "k--", label="outside the stable range (56)")
     ax.set_title(f"Backbone (66), r = {rig.r:g}: right branch blue, left branch red")
     ax.legend(fontsize=8)
+    styles: tuple[tuple[theory.Branch, str], ...] = (("right", "-"), ("left", "--"))
     for i, r in enumerate(_restitutions(rig)):
         R = float(theory.R_from_r(r))
-        C2 = np.linspace(float(theory.C2_min(R)), 1.2, 600)
-        for branch, style in (("right", "-"), ("left", "--")):
-            sigma = theory.backbone_sigma(C2, R, branch)
+        C2_curve = np.linspace(float(theory.C2_min(R)), 1.2, 600)
+        for branch, style in styles:
+            sigma_curve = theory.backbone_sigma(C2_curve, R, branch)
             ax_all.plot(
-                sigma, C2, style, color=f"C{i}", label=f"r = {r:g}" if branch == "right" else None
+                sigma_curve,
+                C2_curve,
+                style,
+                color=f"C{i}",
+                label=f"r = {r:g}" if branch == "right" else None,
             )
     ax_all.set_title("Backbones for several r (solid: right branch, dashed: left)")
     ax_all.legend(fontsize=8)

@@ -1,0 +1,183 @@
+"""``vines run``: a scene over ROS 2, without launch files (the launcher is
+:mod:`vines_ros.launcher`). Argument parsing and printing only."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from vines_cli.common import add_scene_arguments
+from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
+from vines_ros.domain import reserve_domain_id
+from vines_ros.launcher import (
+    MODES,
+    RunError,
+    RunPlan,
+    RunStatusLine,
+    run_in_process,
+    run_processes,
+)
+
+
+# --- the subcommand ----------------------------------------------------------------------
+def add_parser(subparsers) -> None:
+    parser = subparsers.add_parser(
+        "run",
+        help="run a scene over ROS 2 (default: the paper's experiment, lock-step)",
+        description="Run a scene over ROS 2: the plant, the PLL and (with --record) the analyzer.",
+    )
+    add_scene_arguments(parser, positional=True)
+    parser.add_argument(
+        "--mode", choices=MODES, default="lockstep",
+        help="lockstep: deterministic, as fast as possible, sim time on /clock (default); "
+        "realtime: the plant follows the wall clock",
+    )  # fmt: skip
+    parser.add_argument(
+        "--real-time-factor", type=float, default=1.0, metavar="X",
+        help="realtime mode: plant time per wall time (sim time when not 1)",
+    )  # fmt: skip
+    parser.add_argument("--record", metavar="DIR", help="record an MCAP bag into DIR")
+    parser.add_argument("--processes", action="store_true", help="one process per node")
+    parser.add_argument(
+        "--executor", choices=("events", "single"), default="events",
+        help="rclpy executor: EventsExecutor with finite spin timeouts (default, fastest) "
+        "or SingleThreadedExecutor",
+    )  # fmt: skip
+    parser.add_argument(
+        "--watchdog-timeout", type=float, metavar="S",
+        help="realtime mode: switch the drive off at its next zero crossing after S seconds "
+        "without a command (default: the plant node's parameter)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--timeout", type=float, default=600.0, metavar="S",
+        help="wall-clock limit of the whole run (default 600)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--domain-id", type=int, metavar="N",
+        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random free one in 1-101)",
+    )  # fmt: skip
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.set_defaults(func=run_command)
+
+
+def plan_for_scene(scene: Scene, args) -> RunPlan:
+    nodes = ["plant"]
+    if scene.pll is not None:
+        nodes.append("pll")
+    if args.record:
+        nodes.append("analyzer")
+    if args.record and Path(args.record).exists():
+        raise RunError(f"--record {args.record}: exists already (the bag directory must be new)")
+    if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0.0):
+        raise RunError(f"--real-time-factor must be > 0, got {args.real_time_factor}")
+    return RunPlan(
+        scene=scene,
+        mode=args.mode,
+        real_time_factor=args.real_time_factor,
+        nodes=tuple(nodes),
+        record_dir=Path(args.record).resolve() if args.record else None,
+        watchdog_timeout=args.watchdog_timeout,
+    )
+
+
+def print_summary(summary: dict, stream=sys.stdout) -> None:
+    def seconds(value):
+        return "-" if value is None else f"{value:.6f} s"
+
+    if summary["interrupted"]:
+        print("vines run: interrupted, all nodes stopped", file=stream)
+    if summary["cannot_lock"]:
+        print(f"PLL cannot lock: {summary['cannot_lock_reason'] or 'see the events'}", file=stream)
+    elif summary["lock_time"] is not None:
+        print(
+            f"PLL locked at t = {seconds(summary['lock_time'])} "
+            f"(sigma_c = {summary['sigma_c_at_lock']:.4f}), "
+            + (
+                f"released at t = {seconds(summary['release_time'])}"
+                if summary["release_time"] is not None
+                else "not released before the scene's end (not settled yet)"
+            ),
+            file=stream,
+        )
+    if summary["watchdog"]:
+        watchdog = summary["watchdog"]
+        print(f"watchdog: excitation off at t = {seconds(watchdog['switch_off'])}", file=stream)
+    if summary["late_ticks"]:
+        late = summary["late_ticks"]
+        print(
+            f"late ticks: {int(late['count'])} of {int(late['ticks'])} "
+            f"(lateness p99 {late['lateness_p99'] * 1e3:.3f} ms)",
+            file=stream,
+        )
+    if summary["analyzer"]:
+        print_analyzer_summary(summary["analyzer"], stream)
+    rtf = summary["real_time_factor"]
+    if not math.isfinite(summary["sim_time_s"]):  # interrupted before the plant's end
+        print(f"{summary['impacts']} impacts", file=stream)
+        return
+    print(
+        f"{summary['impacts']} impacts; {summary['sim_time_s']:.3f} s simulated in "
+        f"{summary['wall_time_s']:.3f} s"
+        + (f" ({rtf:.1f}x real time)" if rtf else "")
+        + f"; {summary['total_wall_time_s']:.2f} s with start-up",
+        file=stream,
+    )
+
+
+def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
+    """The recording (bag, gaps) and the live backbone points of the analyzer node."""
+    if "messages" in analyzer:  # in-process: the recorder's own counts
+        received = sum(c["received"] for c in analyzer["messages"].values())
+        gaps = analyzer.get("gaps") or []
+        print(
+            f"recorded {received} messages into {analyzer.get('bag')}"
+            + (f"; GAPS: {gaps}" if gaps else " (no gap)"),
+            file=stream,
+        )
+    backbone = analyzer.get("backbone") or {}
+    if "error" in backbone:
+        print(f"backbone: {backbone['error']}", file=stream)
+        return
+    from vines_cli.backbone import format_report
+
+    print("backbone from the free decay (live analysis):", file=stream)
+    print(format_report(backbone), file=stream)
+
+
+def run_command(args) -> int:
+    scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
+    domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None
+    if domain_id is not None and not 0 < domain_id <= 232:
+        raise RunError(f"the ROS domain id must lie in 1-232, got {domain_id}")
+    reservation = None
+    if domain_id is None:  # a random id no other vines run on this machine holds
+        reservation = reserve_domain_id()
+        domain_id = reservation.domain_id
+    progress = RunStatusLine()
+    try:
+        plan = plan_for_scene(scene, args)
+        if args.processes:
+            result = run_processes(
+                plan, timeout=args.timeout, progress=progress, domain_id=domain_id
+            )
+        else:
+            result = run_in_process(
+                plan,
+                executor_kind=args.executor,
+                timeout=args.timeout,
+                progress=progress,
+                domain_id=domain_id,
+            )
+    finally:
+        progress.close()
+        if reservation is not None:
+            reservation.release()
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, allow_nan=True))
+    else:
+        print_summary(summary)
+    return 0

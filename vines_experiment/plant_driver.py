@@ -1,0 +1,138 @@
+"""The plant side of the closed loop, as a pure driver: the plant core plus the decisions the
+plant node and the headless runner share (control grid, samples due, release bookkeeping,
+end of scene). A real rig's driver offers the same calls over its hardware."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vines_experiment.end_rule import EndOfScene
+from vines_experiment.sampling import sample_times
+from vines_experiment.scene import Scene
+from vines_msgs_py.events import PlantEvent
+from vines_msgs_py.excitation import DRIVE_STATES, ExcitationCommand, ExcitationSegment
+from vines_msgs_py.state import PlantState, Samples
+from vines_rig_sim import ImpactPlant
+
+
+@dataclass
+class Interval:
+    """What one advance produced: the samples due in it (None when not wanted), the plant's
+    events, and the excitation segment in force at its start."""
+
+    samples: Samples | None
+    events: list[PlantEvent]
+    segment_before: ExcitationSegment
+
+
+class PlantDriver:
+    """Advance the plant over control intervals, apply commands, decide the end of scene.
+
+    Control instant n is ``t0 + n * control_period``, computed as exactly this expression
+    (:meth:`control_time`) wherever a control instant is needed (docs/architecture.md).
+    """
+
+    def __init__(self, scene: Scene, control_period: float) -> None:
+        self.scene = scene
+        self.rig = scene.rig
+        self.t0, self.t_limit = scene.t0, scene.t_limit
+        self.control_period = control_period
+        self.plant = ImpactPlant(scene.rig, scene.initial_state, scene.t0)
+        for segment in scene.excitation_segments():
+            self.plant.add_segment(segment)
+        self.energy_initial = self.plant.energy()
+        self.sample_times = sample_times(scene.t0, scene.duration, scene.sample_rate)
+        self.next_sample = 0
+        self.release_time = math.inf
+        self.drive_state = DRIVE_STATES[0]
+        self.end_rule = EndOfScene(scene.rig, scene.end, self.t_limit, last_impact=scene.t0)
+        self.stop_reason = ""
+
+    # --- the control grid -------------------------------------------------------------------
+    def control_time(self, n: int) -> float:
+        """t_n = t0 + n Tc: the one control-instant expression (closed-loop contract)."""
+        return self.t0 + n * self.control_period
+
+    def on_grid(self, n: int) -> bool:
+        """Whether control instant n lies within the scene (not cut at its end)."""
+        return self.control_time(n) <= self.t_limit
+
+    def cut_time(self, n: int) -> float:
+        """t_n, or the scene's end when t_n lies beyond it."""
+        return min(self.control_time(n), self.t_limit)
+
+    # --- advancing -------------------------------------------------------------------------
+    def samples_due(self, t: float) -> bool:
+        """Whether an output sample lies in (last advance, t]."""
+        return int(np.searchsorted(self.sample_times, t, side="right")) > self.next_sample
+
+    def advance(self, t: float, with_samples: bool = True) -> Interval:
+        """Advance the plant to ``t`` with the output samples due on the way (samples never
+        change the integration: without them the trajectory is bit-identical)."""
+        segment_before = self.plant.segment
+        stop = int(np.searchsorted(self.sample_times, t, side="right"))
+        times = self.sample_times[self.next_sample : stop] if with_samples else None
+        self.next_sample = stop
+        samples = self.plant.advance_to(t, times)
+        events = self.plant.pop_events()
+        self.end_rule.observe(events)
+        return Interval(samples if with_samples else None, events, segment_before)
+
+    def advance_to_control_instant(self, n: int, with_samples: bool = True) -> Interval:
+        return self.advance(self.cut_time(n), with_samples)
+
+    def measurement(self) -> PlantState:
+        """The state at ``plant.t`` (the controller's input at a control instant)."""
+        return self.plant.state
+
+    # --- commands ----------------------------------------------------------------------------
+    def add_segment(self, segment: ExcitationSegment) -> None:
+        """Queue a segment; a switch-off (amplitude 0 after a drive) marks the release time."""
+        if segment.amplitude == 0.0 and self.plant.segment.amplitude != 0.0:
+            self.release_time = min(self.release_time, segment.t_start)
+        self.plant.add_segment(segment)
+
+    def apply(self, command: ExcitationCommand) -> list[PlantEvent]:
+        """Apply a command answering the current control instant; the events it caused."""
+        self.drive_state = command.drive_state
+        for segment in command.segments:
+            self.add_segment(segment)
+        return self.plant.pop_events()
+
+    def apply_late(self, command: ExcitationCommand) -> list[PlantEvent]:
+        """Apply a command that arrived after its segments began (real time): segments already
+        begun are re-based to the plant time (same sinusoid); a late switch-off happens at the
+        next zero crossing."""
+        t = self.plant.t
+        self.drive_state = command.drive_state
+        for segment in command.segments:
+            if segment.t_start < t:
+                if segment.amplitude == 0.0:
+                    segment = self.plant.segment.followed_by_rest(t)
+                else:
+                    segment = ExcitationSegment(
+                        t, segment.amplitude, segment.phase_at(t), segment.omega
+                    )
+            self.add_segment(segment)
+        return self.plant.pop_events()
+
+    def switch_off(self, t: float) -> ExcitationSegment:
+        """Excitation off at its next zero crossing after ``t`` (watchdog, teardown)."""
+        rest = self.plant.segment.followed_by_rest(t)
+        self.add_segment(rest)
+        return rest
+
+    # --- the end of the scene ------------------------------------------------------------------
+    def end_reason(self, t_n: float) -> str:
+        """Why the scene ends at ``t_n`` ("" while it goes on); kept in ``stop_reason``."""
+        self.stop_reason = self.end_rule.reason(
+            t_n, self.drive_state, self.release_time, self.plant.state
+        )
+        return self.stop_reason
+
+    def base_force(self, segment: ExcitationSegment, t: float, e: float) -> float:
+        """k e + c e', the force the base applies to the primary (Eq. 1)."""
+        return self.rig.k * e + self.rig.c * segment.rate(t)

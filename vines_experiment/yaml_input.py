@@ -1,0 +1,124 @@
+"""Reading YAML input safely: YAML 1.2 numbers, no duplicate keys, no aliases, bounded size.
+
+PyYAML speaks YAML 1.1, where ``1e-12`` is a string and ``1:30`` is the number 90; here
+numbers follow YAML 1.2's core schema, a key given twice is an error, and aliases (the
+"billion laughs" blow-up) are refused. Only regular files up to ``MAX_BYTES`` are read.
+"""
+
+from __future__ import annotations
+
+import re
+import stat
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from vines_msgs_py.errors import VinesError
+
+MAX_BYTES = 1_000_000
+"""Largest scene or params file read [bytes]."""
+MAX_DEPTH = 32
+"""Deepest nesting of mappings and lists accepted."""
+
+_FLOAT_12 = re.compile(
+    r"^[-+]?(\.[0-9]+|[0-9]+(\.[0-9]*)?)([eE][-+]?[0-9]+)?$|^[-+]?\.(inf|Inf|INF)$|^\.(nan|NaN|NAN)$"
+)
+_INT_12 = re.compile(r"^[-+]?[0-9]+$|^0o[0-7]+$|^0x[0-9a-fA-F]+$")
+
+
+class YamlInputError(VinesError, ValueError):
+    """A YAML document cannot be read (the message names the file and the cause)."""
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 core-schema scalars, duplicate-key and alias refusal."""
+
+    def compose_node(self, parent, index):  # type: ignore[no-untyped-def]
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise YamlInputError(f"aliases are not accepted (line {event.start_mark.line + 1})")
+        self._depth = getattr(self, "_depth", 0) + 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise YamlInputError(f"nesting deeper than {MAX_DEPTH} levels")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):  # type: ignore[no-untyped-def]
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if not isinstance(key, str | int | float | bool) and key is not None:
+                raise YamlInputError(f"line {key_node.start_mark.line + 1}: keys must be scalars")
+            if key in seen:
+                raise YamlInputError(f"line {key_node.start_mark.line + 1}: duplicate key {key!r}")
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+# YAML 1.2 core schema for int, float and bool (on this class's own copy of the resolvers:
+# PyYAML's are shared by every loader and dumper)
+_StrictLoader.yaml_implicit_resolvers = {
+    first: list(resolvers) for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+for first, resolvers in list(_StrictLoader.yaml_implicit_resolvers.items()):
+    _StrictLoader.yaml_implicit_resolvers[first] = [
+        (tag, regexp)
+        for tag, regexp in resolvers
+        if tag not in ("tag:yaml.org,2002:float", "tag:yaml.org,2002:int", "tag:yaml.org,2002:bool")
+    ]
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT_12, list("-+0123456789"))
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
+    return int(loader.construct_scalar(node), 0)
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
+def _construct_bool(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> bool:
+    return str(loader.construct_scalar(node)).lower() == "true"
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
+
+
+def parse_yaml(text: str, where: str) -> Any:
+    """The document in ``text`` (``where`` names it in errors)."""
+    try:
+        return yaml.load(text, Loader=_StrictLoader)
+    except YamlInputError as exc:
+        raise YamlInputError(f"{where}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise YamlInputError(f"{where} is not valid YAML: {' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise YamlInputError(f"{where}: nesting too deep") from None
+
+
+def read_yaml_file(path: str | Path, what: str = "file") -> Any:
+    """Read a regular YAML file of at most MAX_BYTES (UTF-8)."""
+    path = Path(path)
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise YamlInputError(f"cannot read {what} {path}: not a regular file")
+    if info.st_size > MAX_BYTES:
+        raise YamlInputError(f"{what} {path} is larger than {MAX_BYTES} bytes")
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(MAX_BYTES + 1)
+        text = data.decode("utf-8")
+    except OSError as exc:
+        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise YamlInputError(f"cannot read {what} {path}: not UTF-8 text") from None
+    return parse_yaml(text, f"{what} {path}")
