@@ -29,6 +29,7 @@ from pathlib import Path
 from vines_msgs_py import topics
 from vines_ros.domain import pick_domain_id
 from vines_ros.environment import apply_ros_environment
+from vines_ros.qos import qos
 from vines_ros.spinning import make_executor
 
 N_MESSAGES = 20_000
@@ -83,7 +84,7 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
                 topics.STATE.msg_class(),
                 topics.STATE.name,
                 lambda _: received.__setitem__(0, received[0] + 1),
-                topics.STATE.qos(),
+                qos(topics.STATE),
                 raw=True,
             )
 
@@ -91,7 +92,7 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
                 return received[0]
 
         publisher = sender.create_publisher(
-            topics.STATE.msg_class(), topics.STATE.name, topics.STATE.qos()
+            topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
         )
         executor.add_node(receiver)
         executor.add_node(sender)

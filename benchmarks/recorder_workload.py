@@ -26,6 +26,7 @@ from vines_msgs_py.params import TABLE1, RigParameters
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
 from vines_ros.publishing import CountingPublisher
+from vines_ros.qos import qos
 
 DEFAULT_G = 1.1
 """The paper's experiment: Table 1 rig, PLL at G = 1.1 from the Fig. 9 initial conditions."""
@@ -148,6 +149,6 @@ def write_bag(
         for log_time, (topic, msg) in enumerate(messages, start=1):
             if topic.name not in connections:
                 connections[topic.name] = writer.add_topic(
-                    topic.name, topic.type_name, qos=[to_bag_qos(topic.qos())]
+                    topic.name, topic.type_name, qos=[to_bag_qos(qos(topic))]
                 )
             writer.write(connections[topic.name], log_time, serialize_message(msg))

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite: lint, then pytest under a hard timeout, with Fast DDS shared
+# The whole test suite: lint, import contracts, mypy, then pytest under a hard timeout, with Fast DDS shared
 # memory cleaned before and after so that no run inherits or leaves stale segments.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -15,6 +15,9 @@ clean_shm() {
 }
 clean_shm
 "$VENV/bin/ruff" check . || exit 1
+"$VENV/bin/lint-imports" --no-cache >/dev/null || { "$VENV/bin/lint-imports" --no-cache; exit 1; }
+echo "import contracts: kept (.importlinter)"
+"$VENV/bin/mypy" || exit 1
 timeout --signal=TERM --kill-after=30 900 "$VENV/bin/python" -m pytest -p no:cacheprovider "$@"
 rc=$?
 clean_shm

@@ -17,6 +17,7 @@ from benchmarks.recorder_workload import RunPublisher, default_run, run_messages
 from vines_msgs_py import topics
 from vines_ros.analyzer_node import AnalyzerNode
 from vines_ros.bagio import open_bag
+from vines_ros.qos import qos
 
 pytestmark = pytest.mark.ros
 
@@ -108,7 +109,7 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
     node = ros.add(rclpy.create_node("recorder_only", context=ros.context))
     recorder = Recorder(node, tmp_path / "bag", [topics.STATE])
     publisher = node.create_publisher(
-        topics.STATE.msg_class(), topics.STATE.name, topics.STATE.qos()
+        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
     )
     assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
     for k in range(3):

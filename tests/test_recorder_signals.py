@@ -18,6 +18,7 @@ from vines_ros.bagio import (
     open_bag,
     read_raw_messages,
 )
+from vines_ros.qos import qos
 from vines_ros.recorder import DEFAULT_FLUSH_PERIOD
 from vines_ros.salvage import salvage_bag
 from vines_ros.shm import clean_dead_shared_memory
@@ -60,7 +61,7 @@ class StatePublisher:
 
         node = ros.add(rclpy.create_node("numbered_state", context=ros.context))
         self.publisher = node.create_publisher(
-            topics.STATE.msg_class(), topics.STATE.name, topics.STATE.qos()
+            topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
         )
         self.sent = 0
 

@@ -9,6 +9,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from vines_msgs_py import topics
+from vines_ros.qos import qos
 
 pytestmark = pytest.mark.ros
 
@@ -24,7 +25,7 @@ def test_node_with_use_sim_time_follows_clock(ros):
         )
     )
     clock_pub = source.create_publisher(
-        topics.CLOCK.msg_class(), topics.CLOCK.name, topics.CLOCK.qos()
+        topics.CLOCK.msg_class(), topics.CLOCK.name, qos(topics.CLOCK)
     )
     ticks = []
     follower.create_timer(0.1, lambda: ticks.append(follower.get_clock().now().nanoseconds))

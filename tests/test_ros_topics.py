@@ -13,6 +13,7 @@ from vines_msgs_py import topics
 from vines_msgs_py.events import ImpactEvent
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.state import PlantState
+from vines_ros.qos import qos
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 
@@ -136,4 +137,4 @@ def test_stamp_fields_split():
 def test_all_topics_have_importable_types():
     for topic in topics.ALL_TOPICS:
         assert topic.msg_class().__name__ == topic.type_name.rsplit("/", 1)[1]
-        assert topic.qos().depth == topic.depth
+        assert qos(topic).depth == topic.depth

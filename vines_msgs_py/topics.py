@@ -46,21 +46,6 @@ class Topic:
     def msg_class(self) -> type:
         return message_class(self.type_name)
 
-    def qos(self):
-        """The rclpy QoS profile (reliable, keep-last ``depth``)."""
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        return QoSProfile(
-            history=HistoryPolicy.KEEP_LAST,
-            depth=self.depth,
-            reliability=ReliabilityPolicy.RELIABLE,
-            durability=(
-                DurabilityPolicy.TRANSIENT_LOCAL
-                if self.transient_local
-                else DurabilityPolicy.VOLATILE
-            ),
-        )
-
 
 STATE = Topic("/vines/plant/state", "sensor_msgs/msg/JointState", depth=1000)
 """Output samples at ``output.sample_rate`` (for recording and analysis)."""

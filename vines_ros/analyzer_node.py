@@ -24,6 +24,7 @@ from vines_msgs_py.errors import VinesError
 from vines_ros.bagio import ANALYSED_TOPICS, RunAssembler
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import AnalyzerSettings
+from vines_ros.qos import qos
 from vines_ros.recorder import Recorder, RecordingReport
 
 END_TOPIC_OF_NODE = {"plant": topics.PLANT_EVENTS.name, "pll": topics.PLL_EVENTS.name}
@@ -56,7 +57,7 @@ class AnalyzerNode(VinesNode):
         self._description: dict[str, Any] | None = None
         self._end_deadline: float | None = None
         self._result_pub = self.create_publisher(
-            topics.BACKBONE.msg_class(), topics.BACKBONE.name, topics.BACKBONE.qos()
+            topics.BACKBONE.msg_class(), topics.BACKBONE.name, qos(topics.BACKBONE)
         )
         tapped = (*ANALYSED_TOPICS, topics.PLL_EVENTS.name)
         self.recorder = Recorder(self, record_dir, tap=self._on_message, tapped=tapped)

@@ -27,6 +27,7 @@ from vines_msgs_py.errors import VinesError
 from vines_ros.domain import pick_domain_id
 from vines_ros.environment import ros_environment, ros_environment_applied
 from vines_ros.handshake import format_wait_for
+from vines_ros.qos import qos
 from vines_ros.signals import sigterm_as_keyboard_interrupt
 
 MODES = ("lockstep", "realtime")
@@ -260,7 +261,7 @@ def make_monitor(
     if watch_backbone:  # the analyzer runs in its own process: its result comes by topic
         subscriptions.append((topics.BACKBONE, on_backbone))
     for topic, callback in subscriptions:
-        node.create_subscription(topic.msg_class(), topic.name, callback, topic.qos())
+        node.create_subscription(topic.msg_class(), topic.name, callback, qos(topic))
     return node
 
 

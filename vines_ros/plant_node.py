@@ -36,6 +36,7 @@ from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import PlantSettings
 from vines_ros.publishing import CountingPublisher, publish_end
+from vines_ros.qos import qos
 
 FREE_RUN_SLICE_S = 0.02
 """Lock-step without a controller: wall time spent per timer callback before yielding."""
@@ -87,7 +88,7 @@ class PlantNode(VinesNode):
                 topics.COMMAND.msg_class(),
                 topics.COMMAND.name,
                 self._on_command,
-                topics.COMMAND.qos(),
+                qos(topics.COMMAND),
             )
             extra.append(
                 ("a command publisher", lambda: self._command_sub.get_publisher_count() > 0)

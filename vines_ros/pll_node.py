@@ -20,6 +20,7 @@ from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import RunSettings
 from vines_ros.publishing import CountingPublisher, publish_end
+from vines_ros.qos import qos
 
 STATUS_RATE = 10.0
 """Diagnostic status messages per second of (sim) time."""
@@ -62,7 +63,7 @@ class PLLNode(VinesNode):
             topics.PLANT_EVENTS.msg_class(),
             topics.PLANT_EVENTS.name,
             self._on_plant_event,
-            topics.PLANT_EVENTS.qos(),
+            qos(topics.PLANT_EVENTS),
             raw=True,
         )
         self._measurement_sub = None
@@ -80,7 +81,7 @@ class PLLNode(VinesNode):
                 topics.MEASUREMENT.msg_class(),
                 topics.MEASUREMENT.name,
                 self._on_measurement,
-                topics.MEASUREMENT.qos(),
+                qos(topics.MEASUREMENT),
             )
 
     # --- one control step per measurement ---

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from vines_msgs_py import topics
+from vines_ros.qos import qos
 
 
 # --- publishing with counts, the start-up gate and the end of a node -----------------
@@ -15,7 +16,7 @@ class CountingPublisher:
 
     def __init__(self, node, topic) -> None:
         self.topic = topic
-        self.publisher = node.create_publisher(topic.msg_class(), topic.name, topic.qos())
+        self.publisher = node.create_publisher(topic.msg_class(), topic.name, qos(topic))
         self.count = 0
 
     @property

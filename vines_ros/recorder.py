@@ -35,6 +35,7 @@ from rosbags.interfaces import (
 from vines_msgs_py import topics
 from vines_msgs_py.topics import Topic
 from vines_ros.bagio import DEFAULT_CHUNK_BYTES, BagWriter
+from vines_ros.qos import qos
 
 DEFAULT_FLUSH_PERIOD = 0.5
 """Wall seconds between forced chunk closes: bounds the loss in time at low message rates."""
@@ -140,7 +141,7 @@ class Recorder:
         return self.writer.path
 
     def _subscribe(self, topic: Topic, tap: RawTap | None) -> None:
-        offered = topic.qos()
+        offered = qos(topic)
         connection = self.writer.add_topic(topic.name, topic.type_name, qos=[to_bag_qos(offered)])
         count = self.counts.setdefault(topic.name, TopicCount())
         name = topic.name
