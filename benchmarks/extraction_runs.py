@@ -2,7 +2,7 @@
 
 - :func:`free_decay`: the Fig. 9 initial conditions in free decay (ImpactPlant alone);
 - :func:`default_experiment`: Fig. 9 initial conditions, PLL at G = 1.1 until it settles,
-  release at a zero crossing of e, free decay (vines_experiment.closed_loop.run_closed_loop).
+  release at a zero crossing of e, free decay (vines_experiment.closed_loop.run_scene_loop).
 """
 
 from __future__ import annotations
@@ -38,11 +38,12 @@ def free_decay(duration: float, rig: RigParameters = TABLE1) -> DecayData:
 
 def default_experiment(G: float = 1.1, rig: RigParameters = TABLE1) -> tuple[DecayData, float]:
     """PLL lock at G, release, free decay; returns the data and the PLL's release time."""
-    from vines_experiment.closed_loop import run_closed_loop
+    from vines_experiment.closed_loop import pll_scene, run_scene_loop
     from vines_pll_node.config import PLLConfig
 
     state = PlantState(*rig.from_normalized_state(*FIG9))
-    result = run_closed_loop(rig, state, PLLConfig(), G, duration=120.0, sample_rate=SAMPLE_RATE)
+    scene = pll_scene(rig, state, PLLConfig(), G, duration=120.0, sample_rate=SAMPLE_RATE)
+    result = run_scene_loop(scene)
     s = result.samples
     data = DecayData(
         rig, s.t, s.q1, s.q1_dot, s.q2, s.q2_dot, s.e, _impacts(result.plant_events), G=G

@@ -21,7 +21,7 @@ import time
 import vines_theory as theory
 from vines_cli.backbone_steps import plot_points
 from vines_experiment.backbone_steps import stepped_backbone
-from vines_experiment.closed_loop import run_closed_loop
+from vines_experiment.closed_loop import pll_scene, run_scene_loop
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.regime import impact_regime
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
@@ -34,9 +34,10 @@ PERIOD = 2.0 * math.pi / RIG.omega0
 PRODUCT_GAIN = 0.5 * RIG.epsilon * 1.1 * math.sqrt(0.2007)  # (1/2) eps G C at the G = 1.1 lock
 
 
-def run(G=1.1, duration=120.0, sample_rate=0.0, name="default", decay_duration=30.0, **settings):
-    end = EndSettings(decay_duration=decay_duration)
-    return run_closed_loop(RIG, FIG9, preset(name, **settings), G, duration, sample_rate, end=end)
+def run(G=1.1, duration=120.0, sample_rate=0.0, name="default", decay_duration=None, **settings):
+    end = EndSettings() if decay_duration is None else EndSettings(decay_duration=decay_duration)
+    scene = pll_scene(RIG, FIG9, preset(name, **settings), G, duration, sample_rate, end=end)
+    return run_scene_loop(scene)
 
 
 def _times(result) -> str:

@@ -1,6 +1,6 @@
 """A recorded run without the plant and PLL nodes: the headless closed loop, as messages.
 
-:func:`run_messages` turns a :func:`vines_experiment.closed_loop.run_closed_loop` result into the
+:func:`run_messages` turns a :func:`vines_experiment.closed_loop.run_scene_loop` result into the
 messages the plant and PLL nodes publish for it (docs/interfaces.md: description, state
 samples, plant and PLL events, each node's ``end`` with its counts), encoded with
 ``vines_msgs_py.topics``. :class:`RunPublisher` publishes them over ROS in time order, paced
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from vines_experiment.closed_loop import ClosedLoopResult, run_closed_loop
+from vines_experiment.closed_loop import ClosedLoopResult, pll_scene, run_scene_loop
 from vines_experiment.end_rule import EndSettings
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1, RigParameters
@@ -41,7 +41,7 @@ def default_run(
     config = PLLConfig()
     initial = PlantState(*rig.from_normalized_state(**FIG9_INITIAL))
     end = EndSettings(decay_duration=decay_duration)
-    result = run_closed_loop(rig, initial, config, DEFAULT_G, 200.0, sample_rate, end=end)
+    result = run_scene_loop(pll_scene(rig, initial, config, DEFAULT_G, 200.0, sample_rate, end=end))
     description = {
         "rig": rig.as_dict(),
         "scene": {

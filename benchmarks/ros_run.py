@@ -86,9 +86,7 @@ def main() -> None:
         )
 
     realtime = load_scene(DEFAULT_SCENE, [f"duration={args.realtime_duration}"])
-    rt_plan = RunPlan(
-        realtime, mode="realtime", nodes=("plant", "pll")
-    )
+    rt_plan = RunPlan(realtime, mode="realtime", nodes=("plant", "pll"))
     print(
         f"\nReal-time mode, 1 kHz ticks, {args.realtime_duration:g} s of the default experiment, "
         f"medians of {args.repeat} interleaved runs (worst p99 in brackets)\n"

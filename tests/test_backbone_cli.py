@@ -11,7 +11,7 @@ import pytest
 
 from benchmarks.recorder_workload import run_messages, write_bag
 from vines_cli.main import main
-from vines_experiment.closed_loop import run_closed_loop
+from vines_experiment.closed_loop import pll_scene, run_scene_loop
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1
 from vines_msgs_py.state import PlantState
@@ -28,7 +28,7 @@ def run_cli(capsys, *args: str) -> tuple[int, str, str]:
 
 
 FORCED_MESSAGES = run_messages(
-    run_closed_loop(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 0.5, 200.0),
+    run_scene_loop(pll_scene(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 0.5, 200.0)),
     {"rig": TABLE1.as_dict(), "scene": {}},
 )
 """A run still forced when it ends (no release)."""

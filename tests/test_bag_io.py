@@ -191,12 +191,14 @@ def assembled(result, description) -> RunAssembler:
 def test_assembler_rebuilds_the_base_displacement_of_the_plant():
     """e at the samples, from the excitation events alone, equals the plant's own e; a run
     still forced at its end is a clear "no release" error."""
-    from vines_experiment.closed_loop import run_closed_loop
+    from vines_experiment.closed_loop import pll_scene, run_scene_loop
     from vines_msgs_py.params import TABLE1
     from vines_msgs_py.state import PlantState
     from vines_pll_node.config import PLLConfig
 
-    result = run_closed_loop(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 2.0, 500.0)
+    result = run_scene_loop(
+        pll_scene(TABLE1, PlantState(0.0, 0.0, 0.0, 0.0), PLLConfig(), 1.1, 2.0, 500.0)
+    )
     run = assembled(result, {"rig": TABLE1.as_dict(), "scene": {}})
     e = run.base_displacement(result.samples.t)
     assert np.max(np.abs(e)) > 0.5 * TABLE1.E_from_G(1.1)

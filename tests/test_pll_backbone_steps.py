@@ -10,7 +10,7 @@ import pytest
 import vines_theory as theory
 from vines_cli.main import main
 from vines_experiment.backbone_steps import stepped_backbone
-from vines_experiment.closed_loop import run_closed_loop
+from vines_experiment.closed_loop import pll_scene, run_scene_loop
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
@@ -36,12 +36,14 @@ def test_points_are_settled_symmetric_2ipp_and_the_bound_cannot_lock(points):
 
 def test_a_stepped_point_is_the_steady_state_reached_from_the_fig9_state(points):
     """Stepping from G = 1.3 or starting afresh at G = 1.1 must reach the same steady state."""
-    fresh = run_closed_loop(
-        TABLE1,
-        PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED_STATE)),
-        PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0),
-        1.1,
-        90.0,
+    fresh = run_scene_loop(
+        pll_scene(
+            TABLE1,
+            PlantState(*TABLE1.from_normalized_state(*FIG9_NORMALIZED_STATE)),
+            PLLConfig(settle_tolerance=3e-5, settle_timeout=80.0),
+            1.1,
+            90.0,
+        )
     ).event("settle")
     stepped = points[1]
     assert stepped.sigma_c == pytest.approx(fresh.sigma_c, abs=1e-4)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import vines_theory as theory
-from vines_experiment.closed_loop import run_closed_loop
+from vines_experiment.closed_loop import pll_scene, run_scene_loop
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.regime import impact_regime
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, TABLE1
@@ -24,10 +24,10 @@ PERIOD = 2.0 * math.pi / RIG.omega0
 TIGHT = {"settle_tolerance": 3e-5, "settle_timeout": 80.0, "decay_duration": 0.5}
 
 
-def _run(G=1.1, duration=60.0, sample_rate=0.0, decay_duration=30.0, **settings):
+def _run(G=1.1, duration=60.0, sample_rate=0.0, decay_duration=None, **settings):
     config = preset("default", **settings)
-    end = EndSettings(decay_duration=decay_duration)
-    return run_closed_loop(RIG, FIG9, config, G, duration, sample_rate, end=end)
+    end = EndSettings() if decay_duration is None else EndSettings(decay_duration=decay_duration)
+    return run_scene_loop(pll_scene(RIG, FIG9, config, G, duration, sample_rate, end=end))
 
 
 @pytest.fixture(scope="module")

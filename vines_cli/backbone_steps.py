@@ -7,6 +7,7 @@ import json
 import math
 
 from vines_cli.common import add_scene_arguments, scene_from_args
+from vines_msgs_py.checks import json_safe
 
 COLUMNS = (
     ("G", "{:6.3f}"),
@@ -75,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     results = {ref: stepped_backbone(rig, args.G, config, ref) for ref in references}
     if args.json:
         payload = {
-            ref: [_json_ready(p.as_dict()) for p in points] for ref, points in results.items()
+            ref: [json_safe(p.as_dict()) for p in points] for ref, points in results.items()
         }
         print(json.dumps(payload, indent=2, allow_nan=False))
     else:
@@ -95,11 +96,6 @@ def run(args: argparse.Namespace) -> int:
 def _width(fmt: str) -> int:
     digits = "".join(ch for ch in fmt.split(":")[1] if ch.isdigit() or ch == ".")
     return int(digits.split(".")[0])
-
-
-def _json_ready(values: dict) -> dict:
-    """NaN (no settled value) becomes null."""
-    return {k: None if isinstance(v, float) and math.isnan(v) else v for k, v in values.items()}
 
 
 def plot_points(results: dict, rig, directory: str) -> str:

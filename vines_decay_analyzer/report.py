@@ -16,15 +16,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 import vines_theory as theory
+from vines_msgs_py.checks import finite_or_none
+
+
+def _json_float(value: float | None) -> float | None:
+    """A plain float for JSON (numpy scalars too), None for a missing or non-finite one."""
+    return None if value is None else finite_or_none(float(value))
+
 
 Array = NDArray[np.float64]
-
-
-def _finite_or_none(value: float | None) -> float | None:
-    """JSON-friendly float: None for a missing or non-finite value."""
-    if value is None or not math.isfinite(value):
-        return None
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ class BackbonePoint:
             "Omega": self.Omega,
             "sigma": self.sigma,
             "regime": self.regime,
-            "sigma_theory": _finite_or_none(self.sigma_theory),
-            "B": _finite_or_none(self.B),
+            "sigma_theory": _json_float(self.sigma_theory),
+            "B": _json_float(self.B),
         }
 
 
@@ -151,10 +151,10 @@ class BackboneReport:
             "sigma_residual_max": self.sigma_residual.max,
             "sigma_residual_count": self.sigma_residual.count,
             "envelope_residual": {k: s.to_json() for k, s in self.envelope.items()},
-            "active_end_time": _finite_or_none(self.active_end_time),
-            "active_end_time_theory": _finite_or_none(self.active_end_time_theory),
-            "nes_damping_scale": _finite_or_none(self.nes_damping_scale),
-            "D_NES_measured": _finite_or_none(self.D_NES_measured),
+            "active_end_time": _json_float(self.active_end_time),
+            "active_end_time_theory": _json_float(self.active_end_time_theory),
+            "nes_damping_scale": _json_float(self.nes_damping_scale),
+            "D_NES_measured": _json_float(self.D_NES_measured),
             "D_NES_theory": self.D_NES_theory,
             "D_LO": self.D_LO,
             "reference": None if self.reference is None else self.reference.to_json(),

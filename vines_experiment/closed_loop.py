@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.plant_driver import Interval, PlantDriver
-from vines_experiment.scene import ExcitationSettings, OutputSettings, Scene
+from vines_experiment.scene import ExcitationSettings, OutputSettings, Scene, SceneError
 from vines_msgs_py.events import PlantEvent, PLLEvent
 from vines_msgs_py.excitation import ExcitationCommand
 from vines_msgs_py.params import RigParameters
@@ -44,7 +44,7 @@ class PLLController:
 
     def __init__(self, scene: Scene) -> None:
         if scene.pll is None:
-            raise ValueError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
+            raise SceneError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
         self.pll = PhaseLockedLoop(scene.rig, scene.pll, scene.excitation.G, scene.t0)
 
     @property
@@ -166,7 +166,8 @@ def pll_scene(
     t0: float = 0.0,
     end: EndSettings | None = None,
 ) -> Scene:
-    """A PLL-mode scene from its parts (for library use, tests and benchmarks)."""
+    """A PLL-mode scene from its parts (for library use, tests and benchmarks): run it with
+    :func:`run_scene_loop`."""
     return Scene(
         rig=rig,
         initial_state=initial_state,
@@ -177,27 +178,6 @@ def pll_scene(
         duration=duration,
         output=OutputSettings(sample_rate),
     )
-
-
-def run_closed_loop(
-    rig: RigParameters,
-    initial_state: PlantState,
-    pll_config: PLLConfig,
-    G: float,
-    duration: float,
-    sample_rate: float = 0.0,
-    progress: ProgressCallback | None = None,
-    t0: float = 0.0,
-    end: EndSettings | None = None,
-) -> ClosedLoopResult:
-    """:func:`run_scene_loop` of :func:`pll_scene` (plant + PLL from ``initial_state``)."""
-    scene = pll_scene(rig, initial_state, pll_config, G, duration, sample_rate, t0, end)
-    return run_scene_loop(scene, progress)
-
-
-def with_end(scene: Scene, **changes: float) -> Scene:
-    """``scene`` with some ``end:`` settings changed."""
-    return replace(scene, end=replace(scene.end, **changes))
 
 
 def _row(pll: PhaseLockedLoop) -> tuple:

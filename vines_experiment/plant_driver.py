@@ -65,9 +65,12 @@ class PlantDriver:
         return min(self.control_time(n), self.t_limit)
 
     # --- advancing -------------------------------------------------------------------------
-    def samples_due(self, t: float) -> bool:
-        """Whether an output sample lies in (last advance, t]."""
-        return int(np.searchsorted(self.sample_times, t, side="right")) > self.next_sample
+    def skip_samples_to(self, t: float) -> bool:
+        """Mark the output samples up to ``t`` as handled; whether any were due."""
+        stop = int(np.searchsorted(self.sample_times, t, side="right"))
+        due = stop > self.next_sample
+        self.next_sample = max(self.next_sample, stop)
+        return due
 
     def advance(self, t: float, with_samples: bool = True) -> Interval:
         """Advance the plant to ``t`` with the output samples due on the way (samples never

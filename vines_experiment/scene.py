@@ -249,9 +249,13 @@ def resolve_scene(name_or_path: str | Path) -> Path:
     )
 
 
-def read_scene_document(name_or_path: str | Path) -> tuple[dict, str]:
+def read_scene_document(
+    name_or_path: str | Path, _chain: tuple[Path, ...] = ()
+) -> tuple[dict, str]:
     """The scene document of a scene file, a params file or a shipped scene; and its path."""
     path = resolve_scene(name_or_path)
+    if path.resolve() in _chain:
+        raise SceneError(f"scene {path} names itself as its base (through its scene parameter)")
     try:
         document = read_yaml_file(path, "scene")
     except YamlInputError as exc:
@@ -259,10 +263,11 @@ def read_scene_document(name_or_path: str | Path) -> tuple[dict, str]:
     document = {} if document is None else document
     if not isinstance(document, dict):
         raise SceneError(f"scene {path} must be a mapping of {', '.join(SCENE_KEYS)}")
-    return from_params_layout(document, str(path)), str(path)
+    chain = (*_chain, path.resolve())
+    return from_params_layout(document, str(path), chain), str(path)
 
 
-def from_params_layout(document: dict, where: str) -> dict:
+def from_params_layout(document: dict, where: str, chain: tuple[Path, ...] = ()) -> dict:
     """A ROS params file (``<node>: ros__parameters: {...}``) as a scene document: its
     sections merged in file order (``/**`` included), applied as overrides to the scene its
     ``scene`` parameter names (default: the default scene). Other documents are returned
@@ -279,9 +284,9 @@ def from_params_layout(document: dict, where: str) -> dict:
             raise SceneError(f"{where}: ros__parameters must be a mapping, got {parameters!r}")
         flat.update(flatten(parameters))
     base_name = flat.pop("scene", DEFAULT_SCENE)
-    if not isinstance(base_name, str) or Path(str(base_name)).resolve() == Path(where).resolve():
-        raise SceneError(f"{where}: the scene parameter must name another scene")
-    base = read_scene_document(base_name)[0] if base_name else {}
+    if not isinstance(base_name, str):
+        raise SceneError(f"{where}: the scene parameter must be a string, got {base_name!r}")
+    base = read_scene_document(base_name, chain)[0] if base_name else {}
     for key, value in flat.items():
         if key.split(".")[0] in SCENE_KEYS:
             set_key(base, key, value)
@@ -347,7 +352,11 @@ def parse_scene(document: dict, source: str = "<scene>") -> Scene:
     excitation = _parse_excitation(document.get("excitation"))
     pll_mapping = document.get("pll")
     if excitation.mode == "pll":
-        pll: PLLConfig | None = parse_pll_section(_section(document, "pll"), rig)
+        section = _section(document, "pll")
+        moved = sorted(set(section) & {f.name for f in dataclasses.fields(EndSettings)})
+        if moved:
+            raise SceneError(f"pll.{moved[0]} moved to end.{moved[0]} (the scene's end: section)")
+        pll: PLLConfig | None = parse_pll_section(section, rig)
     elif pll_mapping is not None:
         raise SceneError(f"pll: only allowed with excitation.mode pll, not {excitation.mode!r}")
     else:

@@ -77,7 +77,8 @@ _StrictLoader.add_implicit_resolver(
 
 
 def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
-    return int(loader.construct_scalar(node), 0)
+    text = str(loader.construct_scalar(node))
+    return int(text, 0) if text[:2] in ("0o", "0x") else int(text, 10)  # 010 is ten
 
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)

@@ -21,8 +21,13 @@ def finite_number(name: str, value: Any, error: type[VinesError] = VinesError) -
     return value
 
 
+def finite_or_none(value: Any) -> Any:
+    """JSON has no inf or NaN: such a float becomes None (null); anything else is kept."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def json_safe(values: dict[str, Any]) -> dict[str, Any]:
-    """JSON has no inf or NaN: such floats become None (null)."""
-    return {
-        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in values.items()
-    }
+    """:func:`finite_or_none` applied to every value of a flat mapping."""
+    return {k: finite_or_none(v) for k, v in values.items()}

@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.settings import setting
+from vines_msgs_py.settings import from_mapping, setting
 
 EPSILON_SMALL_LIMIT = 0.1
 """Above this mass ratio the first-order multiple scales analysis is not reliable."""
@@ -184,14 +184,7 @@ class RigParameters:
     @classmethod
     def from_mapping(cls, values: dict[str, Any], *, where: str = "rig") -> RigParameters:
         """Build from a mapping of physical parameter names; unknown names are an error."""
-        allowed = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - allowed)
-        if unknown:
-            raise ParameterError(
-                f"unknown {where} parameter(s) {', '.join(unknown)}; "
-                f"allowed: {', '.join(sorted(allowed))}"
-            )
-        return cls(**values)
+        return from_mapping(cls, values, f"{where} parameter", ParameterError)
 
 
 TABLE1 = RigParameters()

@@ -40,19 +40,17 @@ class SchemaEntry:
 
     @property
     def type_name(self) -> str:
-        """ "double", "integer", "bool", "string" or "double|string" (ROS-style names)."""
+        """ROS-style: "double", "integer", "bool", "string", "string[]" or "double|string"."""
         names = {float: "double", int: "integer", bool: "bool", str: "string"}
+        if typing.get_origin(self.type) is tuple:
+            return f"{names[typing.get_args(self.type)[0]]}[]"
         members = typing.get_args(self.type) or (self.type,)
         return "|".join(names.get(m, getattr(m, "__name__", str(m))) for m in members)
 
 
-def _field_types(cls: type) -> dict[str, Any]:
-    return typing.get_type_hints(cls)
-
-
 def schema_entries(cls: type, prefix: str = "") -> list[SchemaEntry]:
     """Every leaf setting of the settings class ``cls`` (nested settings classes recursed)."""
-    hints = _field_types(cls)
+    hints = typing.get_type_hints(cls)
     entries: list[SchemaEntry] = []
     for f in dataclasses.fields(cls):
         key = f"{prefix}{f.name}"
@@ -76,13 +74,11 @@ def _settings_class(kind: Any) -> type | None:
 
 
 def check_keys(mapping: dict, allowed: typing.Iterable[str], where: str, error: type) -> None:
-    """``error`` naming the unknown keys of ``mapping`` (and the allowed ones)."""
+    """``error`` naming the unknown keys of the ``where`` section (and the allowed ones)."""
     allowed = tuple(allowed)
     unknown = sorted(str(k) for k in mapping if k not in allowed)
     if unknown:
-        raise error(
-            f"unknown key(s) {', '.join(unknown)} in {where}; allowed: {', '.join(allowed)}"
-        )
+        raise error(f"unknown {where} key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
 
 
 def from_mapping(cls: type, mapping: Any, where: str, error: type[VinesError]) -> Any:
@@ -97,7 +93,7 @@ def from_mapping(cls: type, mapping: Any, where: str, error: type[VinesError]) -
         raise error(f"{where} must be a mapping, got {mapping!r}")
     names = [f.name for f in dataclasses.fields(cls)]
     check_keys(mapping, names, where, error)
-    hints = _field_types(cls)
+    hints = typing.get_type_hints(cls)
     values = {}
     for name, value in mapping.items():
         nested = _settings_class(hints[name])
@@ -109,11 +105,8 @@ def from_mapping(cls: type, mapping: Any, where: str, error: type[VinesError]) -
 
 def to_mapping(instance: Any) -> dict[str, Any]:
     """The field values of a settings instance as a nested mapping (inverse of from_mapping)."""
-    return {
-        f.name: (to_mapping(value) if dataclasses.is_dataclass(value) else value)
-        for f in dataclasses.fields(instance)
-        for value in (getattr(instance, f.name),)
-    }
+    values = {f.name: getattr(instance, f.name) for f in dataclasses.fields(instance)}
+    return {k: to_mapping(v) if dataclasses.is_dataclass(v) else v for k, v in values.items()}
 
 
 def flatten(mapping: dict[str, Any], prefix: str = "") -> dict[str, Any]:

@@ -14,7 +14,7 @@ from typing import Any
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import RigParameters
-from vines_msgs_py.settings import setting
+from vines_msgs_py.settings import check_keys, setting
 
 
 class PLLConfigError(VinesError, ValueError):
@@ -165,12 +165,7 @@ def parse_pll_section(mapping: dict[str, Any] | None, rig: RigParameters) -> PLL
     of ``rig`` (at least 8 steps per period).
     """
     mapping = dict(mapping or {})
-    allowed = {f.name for f in fields(PLLConfig)}
-    unknown = sorted(set(mapping) - allowed)
-    if unknown:
-        raise PLLConfigError(
-            f"unknown pll key(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}"
-        )
+    check_keys(mapping, [f.name for f in fields(PLLConfig)], "pll", PLLConfigError)
     config = preset(mapping.pop("preset", "default"), **mapping)
     check_control_rate(config, rig)
     return config

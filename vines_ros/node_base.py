@@ -46,6 +46,17 @@ class VinesNode(Node):
             parameter_overrides=parameter_overrides or [],
             automatically_declare_parameters_from_overrides=True,
         )
+        try:
+            self._declare_schema()
+        except VinesError:
+            self.destroy_node()  # nothing half-made stays on the domain
+            raise
+        self.finished = False
+        self.exit_code = 0
+
+    def _declare_schema(self) -> None:
+        """Check the given parameters against the schema, validate them into ``settings`` and
+        ``scene``, and declare every other setting of the schema with its validated value."""
         given = {name: p.value for name, p in self.get_parameters_by_prefix("").items()}
         entries = node_schema(self.SETTINGS, self.WITH_SCENE)
         check_names(given, entries, self.NODE_NAME)
@@ -63,8 +74,6 @@ class VinesNode(Node):
                     list(value) if isinstance(value, tuple) else value,
                     ParameterDescriptor(description=describe(entry), dynamic_typing=True),
                 )
-        self.finished = False
-        self.exit_code = 0
 
     def finish(self, exit_code: int = 0) -> None:
         self.exit_code = exit_code
@@ -93,24 +102,23 @@ class VinesNode(Node):
 
         argv = list(sys.argv if argv is None else argv)
         prog = cls.NODE_NAME.replace("_", "-")
-        extra = remove_ros_args(argv)[1:]
-        if extra in (["-h"], ["--help"]):
-            print(cls.help())
-            return 0
-        if extra:
-            print(
-                f"{prog}: error: unexpected arguments {extra} (see {prog} --help)", file=sys.stderr
-            )
+        context = rclpy.Context()
+        try:  # rcl parses --ros-args; its errors are RCLError, a RuntimeError
+            extra = remove_ros_args(argv)[1:]
+            if extra in (["-h"], ["--help"]):
+                print(cls.help())
+                return 0
+            if extra:
+                raise VinesError(f"unexpected arguments {extra} (see {prog} --help)")
+            rclpy.init(args=argv, context=context)
+        except RuntimeError as exc:
+            reason = " ".join(str(exc).split(", at ")[0].split())  # without rcl's source paths
+            print(f"{prog}: error: bad --ros-args: {reason}", file=sys.stderr)
+            return 2
+        except VinesError as exc:
+            print(f"{prog}: error: {exc}", file=sys.stderr)
             return 2
         with sigterm_as_keyboard_interrupt():
-            context = rclpy.Context()
-            try:
-                rclpy.init(args=argv, context=context)
-            except Exception as exc:  # rclpy's argument parser raises RCLError and kin
-                print(
-                    f"{prog}: error: bad --ros-args: {' '.join(str(exc).split())}", file=sys.stderr
-                )
-                return 2
             node = None
             executor = make_executor(context, executor_kind)
             try:

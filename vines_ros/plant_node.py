@@ -142,9 +142,8 @@ class PlantNode(VinesNode):
     # --- lock-step: the two halves of closed_loop_step -------------------------------------
     def _advance(self, t: float) -> None:
         """Advance the plant to ``t``; publish samples, events and the clock on the way."""
-        wanted = self.state_pub.wanted and self.driver.samples_due(t)
-        interval = self.driver.advance(t, with_samples=wanted)
-        if interval.samples is not None:
+        interval = self.driver.advance(t, with_samples=self.state_pub.wanted)
+        if interval.samples is not None and len(interval.samples):
             self._publish_samples(interval)
         self._publish_events(interval.events)
         if self.clock_pub.wanted:
@@ -291,10 +290,8 @@ class PlantNode(VinesNode):
             self.state_pub.publish(topics.encode_state(sample, msg))
 
     def _publish_samples_up_to(self, t: float) -> None:
-        if self.driver.samples_due(t):
-            self.driver.next_sample = int(np.searchsorted(self.driver.sample_times, t, "right"))
-            if self.state_pub.wanted:
-                self.state_pub.publish(topics.encode_state(self._current_sample(t)))
+        if self.driver.skip_samples_to(t) and self.state_pub.wanted:
+            self.state_pub.publish(topics.encode_state(self._current_sample(t)))
 
     def _publish_events(self, events) -> None:
         for event in events:

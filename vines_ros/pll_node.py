@@ -14,7 +14,6 @@ from rclpy.clock import Clock, ClockType
 
 from vines_experiment.closed_loop import PLLController
 from vines_msgs_py import topics
-from vines_msgs_py.errors import VinesError
 from vines_msgs_py.state import PlantState
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
@@ -27,10 +26,6 @@ STATUS_RATE = 10.0
 STATUS_LEVEL = {"cannot_lock": 2}
 
 
-class PLLNodeError(VinesError):
-    """The scene gives the PLL node nothing to control."""
-
-
 class PLLNode(VinesNode):
     """Shell: measurement (t_n, state) -> ``PLLController.command`` -> command message."""
 
@@ -40,13 +35,10 @@ class PLLNode(VinesNode):
 
     def __init__(self, parameter_overrides=None, *, context=None) -> None:
         super().__init__(parameter_overrides, context=context)
-        scene = self.scene
-        assert scene is not None
-        if scene.pll is None:
-            raise PLLNodeError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
-        self.controller = PLLController(scene)
+        assert self.scene is not None
+        self.controller = PLLController(self.scene)  # a SceneError if the scene has no PLL
         self.pll = self.controller.pll
-        self._status_every = max(1, round(scene.pll.control_rate / STATUS_RATE))
+        self._status_every = max(1, round(self.pll.config.control_rate / STATUS_RATE))
         self._events_sent = 0
         self._events_sent_this_step = False
         self._steps = 0
