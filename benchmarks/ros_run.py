@@ -15,9 +15,8 @@ from __future__ import annotations
 import argparse
 import statistics
 
-from vines_cli.simulate import DEFAULT_SCENE
 from vines_experiment.closed_loop import run_scene_loop
-from vines_experiment.scene import load_scene
+from vines_experiment.scene import DEFAULT_SCENE, load_scene
 from vines_ros.environment import apply_ros_environment
 from vines_ros.launcher import RunPlan, run_in_process, run_processes
 

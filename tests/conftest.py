@@ -1,7 +1,7 @@
 """Shared fixtures: an isolated ROS 2 world per test, and checks for leftovers.
 
 ``ros`` gives each test its own rclpy Context on its own domain id (reserved machine-wide,
-``ros_env.reserve_domain_id``: concurrent test sessions never share one) with one executor
+``vines_ros.domain.reserve_domain_id``: concurrent test sessions never share one) with one executor
 (SingleThreadedExecutor by default, ``@pytest.mark.parametrize("ros", ["events"],
 indirect=True)`` for an EventsExecutor), spun only with finite timeouts, and tears it all
 down. The DDS environment (localhost discovery, the vines Fast DDS profile) is set for the

@@ -1,4 +1,4 @@
-"""``vines backbone BAG`` and ``vines bag salvage`` on good and bad input (cli_backbone.py)."""
+"""``vines backbone BAG`` and ``vines bag salvage`` on good and bad input (vines_cli.backbone)."""
 
 from __future__ import annotations
 

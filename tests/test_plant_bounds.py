@@ -36,7 +36,7 @@ def test_local_bounds_dominate_the_derivatives_on_a_dense_grid(
     flow = _flow(M, k, zeta, detune, amplitude, phase, x0, v0)
     *_, bound2, bound3, span_bound2 = flow.local(s)
     assert span_bound2 <= bound2
-    periods = 2.0 * math.pi / flow.drive.omega_n
+    periods = 2.0 * math.pi / flow.forcing.omega_n
     h = np.linspace(0.0, 3.0 * periods, 3001)
     exp_lam, exp_mu = np.exp(flow.lam * (s + h)), np.exp(flow.mu * (s + h))
     x2 = (flow.Z * flow.lam**2 * exp_lam + flow.P * flow.mu**2 * exp_mu).real
@@ -44,7 +44,7 @@ def test_local_bounds_dominate_the_derivatives_on_a_dense_grid(
     slack, underflow = 1.0 + 1e-12, 1e-300  # relative rounding; subnormal results lose digits
     assert np.max(np.abs(x2)) <= bound2 * slack + underflow
     assert np.max(np.abs(x3)) <= bound3 * slack + underflow
-    within_span = h <= flow.drive.span
+    within_span = h <= flow.forcing.span
     assert np.max(np.abs(x2[within_span])) <= span_bound2 * slack + underflow
 
 
@@ -62,7 +62,7 @@ def test_increments_are_exact_at_the_regime_boundaries(z_size):
     mpmath = pytest.importorskip("mpmath")
     rig = TABLE1
     flow = LinearFlow(rig.M, rig.c, rig.k, 0.012, -0.4, 1.4e-4, 0.7, 0.99 * rig.omega0)
-    s = z_size / flow.drive.omega_n
+    s = z_size / flow.forcing.omega_n
     curvature, velocity_increment, *_ = flow.local(s)
     with mpmath.workdps(40):
         Z, P, lam, mu = (mpmath.mpc(v) for v in (flow.Z, flow.P, flow.lam, flow.mu))

@@ -1,5 +1,5 @@
 """The analyzer node records a lock-step-paced run completely, and its live analysis equals
-the replay of its bag (recorder.py, node.py, bagio.py, cli_backbone.py)."""
+the replay of its bag (vines_ros.recorder, analyzer_node, bagio; vines_cli.backbone)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The ROS environment helpers: domain id reservation and the wait_for parameter (ros_env.py)."""
+"""ROS helpers: domain id reservation and the wait_for parameter (domain.py, handshake.py)."""
 
 from __future__ import annotations
 

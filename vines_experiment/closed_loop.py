@@ -14,6 +14,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.plant_driver import Interval, PlantDriver
@@ -53,11 +54,12 @@ class PLLController:
 
     def command(self, n: int, state: PlantState) -> ExcitationCommand:
         segments = self.pll.step(n, state)
-        return ExcitationCommand(self.pll.control_time(n), drive_state(self.pll.phase), segments)
+        return ExcitationCommand(
+            self.pll.control_time(n), drive_state(self.pll.phase), tuple(segments)
+        )
 
 
-@dataclass
-class Step:
+class Step(NamedTuple):
     """One control step: the interval the plant advanced over, the command (None when the
     scene's end cut the interval before t_n), and the end rule's verdict ("" goes on)."""
 
@@ -70,13 +72,14 @@ def closed_loop_step(
     driver: PlantDriver, controller: PLLController, n: int, with_samples: bool = True
 ) -> Step:
     """Control step n: advance -> measure -> command -> apply -> end rule."""
-    interval = driver.advance_to_control_instant(n, with_samples)
-    if not driver.on_grid(n):  # the scene's end lies between control instants
+    t_n = driver.control_time(n)
+    interval = driver.advance(min(t_n, driver.t_limit), with_samples)
+    if t_n > driver.t_limit:  # the scene's end lies between control instants
         driver.stop_reason = "duration"
         return Step(interval, None, "duration")
     command = controller.command(n, driver.measurement())
-    interval.events += driver.apply(command)
-    return Step(interval, command, driver.end_reason(driver.control_time(n)))
+    interval.events.extend(driver.apply(command))
+    return Step(interval, command, driver.end_reason(t_n))
 
 
 @dataclass

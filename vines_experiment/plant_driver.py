@@ -5,7 +5,7 @@ end of scene). A real rig's driver offers the same calls over its hardware."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -18,8 +18,7 @@ from vines_msgs_py.state import PlantState, Samples
 from vines_rig_sim import ImpactPlant
 
 
-@dataclass
-class Interval:
+class Interval(NamedTuple):
     """What one advance produced: the samples due in it (None when not wanted), the plant's
     events, and the excitation segment in force at its start."""
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 from vines_msgs_py.checks import finite_number
 from vines_msgs_py.errors import VinesError
@@ -75,20 +76,23 @@ DRIVE_STATES = ("driving", "released", "cannot_lock")
 crossing), released into free decay, or given up (excitation off, the run ends)."""
 
 
-@dataclass(frozen=True)
-class ExcitationCommand:
+class ExcitationCommand(NamedTuple):
     """The controller's answer to the measurement at ``t_control`` [s]: the segments that hold
-    from then on (maybe none) and its verdict (:data:`DRIVE_STATES`)."""
+    from then on (maybe none) and its verdict (:data:`DRIVE_STATES`).
+
+    Built unchecked by the controller (once per control step); a command that arrives from
+    outside (a message) is built with :meth:`checked`."""
 
     t_control: float
     drive_state: str
     segments: tuple[ExcitationSegment, ...] = ()
 
-    def __post_init__(self) -> None:
-        if self.drive_state not in DRIVE_STATES:
+    @classmethod
+    def checked(cls, t_control: Any, drive_state: Any, segments: Any) -> ExcitationCommand:
+        """A command from untrusted values (an ExcitationError names what is wrong)."""
+        if drive_state not in DRIVE_STATES:
             raise ExcitationError(
-                f"drive_state must be one of {', '.join(DRIVE_STATES)}, got {self.drive_state!r}"
+                f"drive_state must be one of {', '.join(DRIVE_STATES)}, got {drive_state!r}"
             )
-        t = finite_number("command t_control", self.t_control, ExcitationError)
-        object.__setattr__(self, "t_control", t)
-        object.__setattr__(self, "segments", tuple(self.segments))
+        t = finite_number("command t_control", t_control, ExcitationError)
+        return cls(t, drive_state, tuple(ExcitationSegment(*row) for row in segments))

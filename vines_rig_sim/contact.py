@@ -171,7 +171,7 @@ class GapSearch:
         the quadratic bound to be certainly positive over the step.
         """
         flow, u0, rel_v0, gap0, clear = self.flow, self.u0, self.rel_v0, self.gap0, self.clear
-        t0, steps_left, span = self.t0, budget.steps_left, flow.drive.span
+        t0, steps_left, span = self.t0, budget.steps_left, flow.forcing.span
         s, h_try = self.s, self.h_try
         while s <= s_limit:
             steps_left -= 1

@@ -12,9 +12,9 @@ x(s) - x0 - v0 s and x'(s) - v0 are formed with phi1(z) = e^z - 1 and phi2(z) = 
 that they stay accurate to rounding relative to their own size when s is tiny (very short
 flights near a Zeno accumulation). Free flight uses mass = M; sticking uses mass = M + m.
 
-Everything that depends only on (mass, c, k) and the segment's amplitude and frequency lives in
-a :class:`Drive`, computed once per excitation segment; a flight then only fits Z and P to its
-initial state and phase (:meth:`Drive.flow`), which is the per-event cost.
+Everything that depends only on (mass, c, k) and the segment's amplitude and frequency lives
+in a :class:`HarmonicForcing`, computed once per excitation segment; a flight then only fits Z
+and P to its initial state and phase (:meth:`HarmonicForcing.flow`), the per-event cost.
 """
 
 from __future__ import annotations
@@ -94,7 +94,7 @@ def beat_bound(
     return beat if beat < bound2 else bound2
 
 
-class Drive:
+class HarmonicForcing:
     """The constants of Eq. (1) for one mass under one segment's amplitude E and frequency omega.
 
     ``gain`` maps the forcing phasor e_hat = -i E exp(i phi) to the particular solution
@@ -158,8 +158,8 @@ class LinearFlow:
         "bound_P3",
         "bound_Z2",
         "bound_Z3",
-        "drive",
         "e_hat",
+        "forcing",
         "lam",
         "mu",
         "v0",
@@ -177,25 +177,25 @@ class LinearFlow:
         phase: float,
         omega: float,
     ) -> None:
-        self.fit(Drive(mass, c, k, amplitude, omega), x0, v0, phase)
+        self.fit(HarmonicForcing(mass, c, k, amplitude, omega), x0, v0, phase)
 
-    def fit(self, drive: Drive, x0: float, v0: float, phase: float) -> None:
+    def fit(self, forcing: HarmonicForcing, x0: float, v0: float, phase: float) -> None:
         """Z and P (and their products used by the event search) for this initial state."""
-        self.drive, self.x0, self.v0 = drive, x0, v0
-        lam = self.lam = drive.lam
-        mu = self.mu = drive.mu
+        self.forcing, self.x0, self.v0 = forcing, x0, v0
+        lam = self.lam = forcing.lam
+        mu = self.mu = forcing.mu
         # e(s) = Re[e_hat exp(mu s)] with e_hat = -i E exp(i phi)
-        amplitude = drive.amplitude
+        amplitude = forcing.amplitude
         self.e_hat = complex(amplitude * math.sin(phase), -amplitude * math.cos(phase))
-        P = self.P = drive.gain * self.e_hat
+        P = self.P = forcing.gain * self.e_hat
         P_mu = self.P_mu = P * mu
         re_z = x0 - P.real
-        Z = self.Z = complex(re_z, -(v0 - P_mu.real + drive.alpha * re_z) / drive.omega_d)
-        self.Z_lam, self.Z_lam2 = Z * lam, Z * drive.lam2
-        self.P_mu2 = P * drive.mu2
+        Z = self.Z = complex(re_z, -(v0 - P_mu.real + forcing.alpha * re_z) / forcing.omega_d)
+        self.Z_lam, self.Z_lam2 = Z * lam, Z * forcing.lam2
+        self.P_mu2 = P * forcing.mu2
         abs_Z = self.abs_Z = abs(Z)
         abs_P = self.abs_P = abs(P)
-        omega_n, omega = drive.omega_n, drive.omega
+        omega_n, omega = forcing.omega_n, forcing.omega
         self.bound_Z2 = abs_Z * omega_n * omega_n
         self.bound_Z3 = self.bound_Z2 * omega_n
         self.bound_P2 = abs_P * omega * omega
@@ -207,7 +207,7 @@ class LinearFlow:
 
         Returns (x(s) - x0 - v0 s, x'(s) - v0, x''(s), rounding scale of the first, bound on
         |x''| over [s, inf), bound on |x'''| over [s, inf), bound on |x''| over
-        [s, s + drive.span]). The increments are accurate relative to their own size even for
+        [s, s + forcing.span]). The increments are accurate relative to their own size even for
         tiny s (see :func:`exp_increments`).
 
         The last one is the beat bound: with A = Z lam^2 e^(lam s) and B = P mu^2 e^(mu s),
@@ -215,15 +215,15 @@ class LinearFlow:
         |e^(lam h) - e^(mu h)| <= |lam - mu| h, so |x''| <= |A + B| + |A| |lam - mu| h. Near
         resonance the two phasors turn together and it is about half of |A| + |B|.
         """
-        drive = self.drive
-        em1_lam, phi2_lam, scale_lam = exp_increments(self.lam * s, drive.omega_n * s)
-        decay = math.exp(-drive.alpha * s)
+        forcing = self.forcing
+        em1_lam, phi2_lam, scale_lam = exp_increments(self.lam * s, forcing.omega_n * s)
+        decay = math.exp(-forcing.alpha * s)
         curvature = self.Z * phi2_lam
         velocity = self.Z_lam * em1_lam
         acceleration = self.Z_lam2 * (em1_lam + 1.0)
         scale = self.abs_Z * scale_lam
         if self.abs_P:
-            em1_mu, phi2_mu, scale_mu = exp_increments(self.mu * s, drive.omega * s)
+            em1_mu, phi2_mu, scale_mu = exp_increments(self.mu * s, forcing.omega * s)
             curvature += self.P * phi2_mu
             velocity += self.P_mu * em1_mu
             acceleration += self.P_mu2 * (em1_mu + 1.0)
@@ -232,13 +232,13 @@ class LinearFlow:
         bound2 = free_part + self.bound_P2
         bound3 = self.bound_Z3 * decay + self.bound_P3
         size = self.bound_Z2 + self.bound_P2
-        span_bound2 = beat_bound(acceleration, free_part, drive.beat_growth, bound2, size)
+        span_bound2 = beat_bound(acceleration, free_part, forcing.beat_growth, bound2, size)
         return curvature.real, velocity.real, acceleration.real, scale, bound2, bound3, span_bound2
 
     def start_taylor(self) -> tuple[float, float, float, float, float, float]:
         """x''(0), x'''(0), the bounds on |x''|, |x'''|, |x''''| over [0, inf) and the beat
-        bound on |x''| over [0, drive.span] (see :meth:`local`)."""
-        drive = self.drive
+        bound on |x''| over [0, forcing.span] (see :meth:`local`)."""
+        forcing = self.forcing
         acceleration = self.Z_lam2 + self.P_mu2
         bound2 = self.bound_Z2 + self.bound_P2
         return (
@@ -246,8 +246,8 @@ class LinearFlow:
             (self.Z_lam2 * self.lam + self.P_mu2 * self.mu).real,
             bound2,
             self.bound_Z3 + self.bound_P3,
-            self.bound_Z3 * drive.omega_n + self.bound_P3 * drive.omega,
-            beat_bound(acceleration, self.bound_Z2, drive.beat_growth, bound2, bound2),
+            self.bound_Z3 * forcing.omega_n + self.bound_P3 * forcing.omega,
+            beat_bound(acceleration, self.bound_Z2, forcing.beat_growth, bound2, bound2),
         )
 
     def derivative(self, order: int, s: float) -> float:
@@ -261,10 +261,10 @@ class LinearFlow:
 
     def derivative_bound(self, order: int, s: float) -> float:
         """Rigorous bound on |d^n x / ds^n| over [s, inf): |Z| wn^n e^(-alpha s) + |P| w^n."""
-        drive = self.drive
+        forcing = self.forcing
         return (
-            self.abs_Z * drive.omega_n**order * math.exp(-drive.alpha * s)
-            + self.abs_P * drive.omega**order
+            self.abs_Z * forcing.omega_n**order * math.exp(-forcing.alpha * s)
+            + self.abs_P * forcing.omega**order
         )
 
     def displacement_bound(self) -> float:

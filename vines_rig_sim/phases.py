@@ -2,7 +2,7 @@
 
 - :class:`FreeFlight`: |q1 - q2| < b, LO flow of mass M (Eq. 1), particle linear.
 - :class:`Sticking`: the particle rides on a wall, one mass M + m under the same forcing
-  (the base drives the primary only); ends when the wall's push reaches zero.
+  (the base forcing the primary only); ends when the wall's push reaches zero.
 - :class:`Cascade`: a Zeno cascade being summed (see :mod:`vines_rig_sim.contact`): the sticking
   flow, ending at the accumulation point where sticking proper starts.
 
@@ -20,7 +20,7 @@ from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
 from vines_msgs_py.state import Samples
 from vines_rig_sim.contact import Budget, GapSearch, StickSearch
-from vines_rig_sim.flow import Drive
+from vines_rig_sim.flow import HarmonicForcing
 
 PhaseEvent = tuple[str, float, int]
 """(kind, s, wall) with kind "impact", "separation" or "stick"."""
@@ -80,8 +80,8 @@ State = tuple[float, float, float, float]
 """(q1, q1_dot, q2, q2_dot) inside the event loop (a :class:`PlantState` only at the API)."""
 
 
-class Drives:
-    """The :class:`Drive` of free flight (mass M) and of sticking (M + m) under one segment.
+class SegmentForcing:
+    """The :class:`HarmonicForcing` of free flight (M) and of sticking (M + m) under a segment.
 
     The sticking one is built on first use: under a PLL there is one segment per control step,
     and most of them never see the particle stick.
@@ -89,12 +89,12 @@ class Drives:
 
     def __init__(self, rig: RigParameters, segment: ExcitationSegment) -> None:
         self.rig, self.segment = rig, segment
-        self.free = Drive(rig.M, rig.c, rig.k, segment.amplitude, segment.omega)
+        self.free = HarmonicForcing(rig.M, rig.c, rig.k, segment.amplitude, segment.omega)
 
     @functools.cached_property
-    def stick(self) -> Drive:
+    def stick(self) -> HarmonicForcing:
         rig, segment = self.rig, self.segment
-        return Drive(rig.M + rig.m, rig.c, rig.k, segment.amplitude, segment.omega)
+        return HarmonicForcing(rig.M + rig.m, rig.c, rig.k, segment.amplitude, segment.omega)
 
 
 class FreeFlight:
@@ -102,10 +102,10 @@ class FreeFlight:
 
     kind = "free"
 
-    def __init__(self, drives: Drives, b: float, t0: float, state: State) -> None:
+    def __init__(self, forcing: SegmentForcing, b: float, t0: float, state: State) -> None:
         self.t0 = t0
         self.q1, self.v1, self.q2, self.v2 = q1, v1, q2, v2 = state
-        self.flow = drives.free.flow(q1, v1, drives.segment.phase_at(t0))
+        self.flow = forcing.free.flow(q1, v1, forcing.segment.phase_at(t0))
         self.search = GapSearch(self.flow, b, q1 - q2, v1 - v2, q2, v2, t0)
 
     def state_at(self, s: float) -> State:
@@ -133,11 +133,13 @@ class Sticking:
 
     kind = "stick"
 
-    def __init__(self, drives: Drives, b: float, t0: float, state: State, wall: int) -> None:
+    def __init__(
+        self, forcing: SegmentForcing, b: float, t0: float, state: State, wall: int
+    ) -> None:
         self.t0, self.wall = t0, wall
         self.offset = wall * b
         self.q1, self.v1 = state[0], state[1]
-        self.flow = drives.stick.flow(self.q1, self.v1, drives.segment.phase_at(t0))
+        self.flow = forcing.stick.flow(self.q1, self.v1, forcing.segment.phase_at(t0))
         self.search = StickSearch(self.flow, wall, t0)
 
     def state_at(self, s: float) -> State:
@@ -163,9 +165,9 @@ class Cascade(Sticking):
     kind = "cascade"
 
     def __init__(
-        self, drives: Drives, b: float, t0: float, state: State, wall: int, duration: float
+        self, forcing: SegmentForcing, b: float, t0: float, state: State, wall: int, duration: float
     ) -> None:
-        super().__init__(drives, b, t0, state, wall)
+        super().__init__(forcing, b, t0, state, wall)
         self.duration = duration
 
     def next_event(self, s_limit: float, budget: Budget) -> PhaseEvent | None:

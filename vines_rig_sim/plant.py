@@ -39,8 +39,8 @@ from vines_rig_sim.flow import check_drive, check_underdamped
 from vines_rig_sim.phases import (
     SCALAR_SAMPLES,
     Cascade,
-    Drives,
     FreeFlight,
+    SegmentForcing,
     State,
     Sticking,
     evaluate_samples,
@@ -94,7 +94,7 @@ class ImpactPlant:
             )
         self._t = _finite("t0", t0)
         self._segment = ExcitationSegment(self._t, 0.0, 0.0, 0.0)
-        self._drives = Drives(rig, self._segment)
+        self._forcing = SegmentForcing(rig, self._segment)
         self._queue: list[ExcitationSegment] = []
         self._events: list[PlantEvent] = []
         initial = (state.q1, state.q1_dot, state.q2, state.q2_dot)
@@ -232,7 +232,7 @@ class ImpactPlant:
             self._phase = self._leave_wall(t, state, wall, budget, separating=True)
         else:  # end of a summed Zeno cascade
             self._record(StickEvent(t, wall), budget)
-            self._phase = Sticking(self._drives, self.rig.b, t, state, wall)
+            self._phase = Sticking(self._forcing, self.rig.b, t, state, wall)
 
     def _switch_segment(self, budget: Budget) -> None:
         segment = self._queue.pop(0)
@@ -240,14 +240,14 @@ class ImpactPlant:
         t = segment.t_start
         state = phase.state_at(t - phase.t0)
         self._t, self._segment = t, segment
-        self._drives = Drives(self.rig, segment)
+        self._forcing = SegmentForcing(self.rig, segment)
         self._record(ExcitationEvent(t, segment), budget)
         b = self.rig.b
         if isinstance(phase, Cascade):
             remaining = max(phase.duration - (t - phase.t0), 0.0)
-            self._phase = Cascade(self._drives, b, t, state, phase.wall, remaining)
+            self._phase = Cascade(self._forcing, b, t, state, phase.wall, remaining)
         elif isinstance(phase, Sticking):
-            self._phase = Sticking(self._drives, b, t, state, phase.wall)
+            self._phase = Sticking(self._forcing, b, t, state, phase.wall)
         else:
             self._phase = self._begin_motion(t, state, budget)
 
@@ -264,7 +264,7 @@ class ImpactPlant:
         """The phase that starts from a free ``state`` (touching a wall or not) at ``t``."""
         u = state[0] - state[2]
         if self.rig.b - abs(u) > CONTACT_TOLERANCE * self.rig.b:
-            return FreeFlight(self._drives, self.rig.b, t, state)
+            return FreeFlight(self._forcing, self.rig.b, t, state)
         wall = 1 if u > 0.0 else -1
         return self._leave_wall(t, self._on_wall(state, wall), wall, budget)
 
@@ -275,7 +275,7 @@ class ImpactPlant:
         rig = self.rig
         if wall * (state[1] - state[3]) > 0.0:  # still approaching the wall
             state = self._impact(t, state, wall, budget)
-        flight = FreeFlight(self._drives, rig.b, t, state)
+        flight = FreeFlight(self._forcing, rig.b, t, state)
         gap_rate = max(-wall * (state[1] - state[3]), 0.0)
         kind, s = departure(flight.flow, wall, gap_rate, rig.r, rig.b, separating)
         if kind == "free" or separating:  # never re-stick at the separation instant itself
@@ -283,9 +283,9 @@ class ImpactPlant:
             return flight
         merged = self._merge(state, wall)
         if kind == "cascade":
-            return Cascade(self._drives, rig.b, t, merged, wall, s)
+            return Cascade(self._forcing, rig.b, t, merged, wall, s)
         self._record(StickEvent(t, wall), budget)
-        return Sticking(self._drives, rig.b, t, merged, wall)
+        return Sticking(self._forcing, rig.b, t, merged, wall)
 
     def _impact(self, t: float, state: State, wall: int, budget: Budget) -> State:
         """Eq. (2): u'+ = -r u'-, M q1' + m q2' conserved."""

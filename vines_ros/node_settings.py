@@ -88,5 +88,3 @@ class AnalyzerSettings(RunSettings):
             raise NodeSettingsError("record_dir (the bag directory to create) is required")
         if not isinstance(self.method, str):
             raise NodeSettingsError(f"method must be a string, got {self.method!r}")
-
-

@@ -17,8 +17,11 @@ from vines_msgs_py.settings import SchemaEntry, from_mapping, nest, schema_entri
 from vines_ros.node_settings import NodeSettingsError
 
 SCENE_PARAMETER = SchemaEntry(
-    "scene", str, DEFAULT_SCENE, "Scene (shipped name or file) the scene parameters start from; "
-    "empty: the parameters are the whole scene."
+    "scene",
+    str,
+    DEFAULT_SCENE,
+    "Scene (shipped name or file) the scene parameters start from; "
+    "empty: the parameters are the whole scene.",
 )
 ROS_OWN = ("use_sim_time", "start_type_description_service")
 ROS_OWN_PREFIXES = ("qos_overrides.",)
@@ -80,8 +83,7 @@ def describe(entry: SchemaEntry) -> str:
 def help_text(node_name: str, summary: str, entries: list[SchemaEntry]) -> str:
     """The ``--help`` text of a node: usage and every parameter with type, default and doc."""
     lines = [
-        f"usage: {node_name.replace('_', '-')} [--ros-args -p NAME:=VALUE ... "
-        "--params-file FILE]",
+        f"usage: {node_name.replace('_', '-')} [--ros-args -p NAME:=VALUE ... --params-file FILE]",
         "",
         summary,
         "",

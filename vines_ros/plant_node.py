@@ -31,7 +31,7 @@ from vines_experiment.plant_driver import Interval, PlantDriver
 from vines_experiment.realtime import CommandWatchdog, TickSchedule, ticks_per_control
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.excitation import ExcitationCommand, ExcitationSegment
+from vines_msgs_py.excitation import ExcitationCommand
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import PlantSettings
@@ -159,10 +159,8 @@ class PlantNode(VinesNode):
         if self.finished:
             return
         decoded = topics.decode_command(msg)
-        command = ExcitationCommand(
-            decoded.t_control,
-            decoded.drive_state,
-            tuple(ExcitationSegment(*row) for row in decoded.segments),
+        command = ExcitationCommand.checked(
+            decoded.t_control, decoded.drive_state, decoded.segments
         )
         self.watchdog.feed(self.plant.t)
         if self.mode == "lockstep":
