@@ -80,3 +80,16 @@ def test_the_cycle_finder_finds_a_cycle():
     cyclic = Graph({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}})  # a -> b -> c -> a
     assert strongly_connected(cyclic) == [{"a", "b", "c"}]
     assert strongly_connected(Graph({"a": {"b"}, "b": set()})) == []
+
+
+def test_every_package_exports_its_public_api():
+    """``from vines_rig_sim import ImpactPlant`` and kin: every name in ``__all__`` resolves."""
+    import importlib
+
+    for package in PACKAGES:
+        module = importlib.import_module(package)
+        missing = [name for name in getattr(module, "__all__", []) if not hasattr(module, name)]
+        assert not missing, f"{package}: {missing}"
+    for package in ("vines_msgs_py", "vines_theory", "vines_rig_sim", "vines_pll_node",
+                    "vines_decay_analyzer", "vines_experiment", "vines_ros"):  # fmt: skip
+        assert importlib.import_module(package).__all__, package

@@ -1,1 +1,1 @@
-"""The ``vines`` command: one entry point whose subcommands live in the packages they use."""
+"""The ``vines`` command: argument parsing and printing; one module per subcommand."""

@@ -13,13 +13,13 @@ from vines_cli.common import add_scene_arguments
 from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
 from vines_ros.domain import reserve_domain_id
 from vines_ros.launcher import (
-    MODES,
     RunError,
     RunPlan,
     RunStatusLine,
     run_in_process,
     run_processes,
 )
+from vines_ros.node_settings import MODES
 
 
 # --- the subcommand ----------------------------------------------------------------------

@@ -1,0 +1,87 @@
+"""Every node of a run in this process, on one executor."""
+
+from __future__ import annotations
+
+import time
+
+from vines_ros.domain import pick_domain_id
+from vines_ros.environment import ros_environment_applied
+from vines_ros.launcher.monitor import RunResult, RunStatusLine, _expected_ends, make_monitor
+from vines_ros.launcher.plan import NODE_CLASSES, START_ORDER, RunError, RunPlan, _node_module
+from vines_ros.signals import sigterm_as_keyboard_interrupt
+
+
+# --- one process, one executor -------------------------------------------------------------
+def run_in_process(
+    plan: RunPlan,
+    *,
+    executor_kind: str = "events",
+    timeout: float = 600.0,
+    progress: RunStatusLine | None = None,
+    domain_id: int | None = None,
+    context=None,
+    executor=None,
+) -> RunResult:
+    """Every node of ``plan`` plus the run monitor in this process on one executor.
+
+    With ``context`` and ``executor`` given (e.g. a test's), they are used and left alive;
+    otherwise a fresh Context on its own domain id and an executor are made and shut down.
+    """
+    import rclpy
+
+    from vines_ros.spinning import make_executor
+
+    if context is not None:
+        return _run_nodes(plan, context, executor, timeout, progress)
+    domain_id = domain_id or pick_domain_id()
+    with sigterm_as_keyboard_interrupt(), ros_environment_applied(domain_id):
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain_id)
+        executor = make_executor(context, executor_kind)
+        try:
+            return _run_nodes(plan, context, executor, timeout, progress)
+        finally:
+            executor.shutdown(timeout_sec=1.0)
+            rclpy.shutdown(context=context)
+
+
+def _run_nodes(plan, context, executor, timeout, progress) -> RunResult:
+    from rclpy.parameter import Parameter
+
+    from vines_ros.spinning import BATCH_S, spin_until
+
+    result = RunResult()
+    nodes = {}
+    try:
+        nodes["monitor"] = make_monitor(context, result, progress, "pll" not in plan.nodes)
+        executor.add_node(nodes["monitor"])
+        for role in START_ORDER:
+            if role in plan.nodes:
+                node_class = getattr(_node_module(role), NODE_CLASSES[role][1])
+                overrides = [Parameter(k, value=v) for k, v in plan.parameters(role).items()]
+                nodes[role] = node_class(parameter_overrides=overrides, context=context)
+                executor.add_node(nodes[role])
+        workers = [node for role, node in nodes.items() if role != "monitor"]
+        start = time.perf_counter()
+
+        def done() -> bool:
+            return all(n.finished for n in workers) or any(n.exit_code for n in workers)
+
+        if not spin_until(executor, done, timeout, BATCH_S):
+            raise RunError(f"the run did not finish within {timeout} s of wall time")
+        result.wall_time_s = time.perf_counter() - start
+        failed = {role: n.exit_code for role, n in nodes.items() if getattr(n, "exit_code", 0)}
+        if failed:
+            raise RunError(f"node(s) failed: {failed} (see the log above)")
+        spin_until(executor, lambda: _expected_ends(plan) <= set(result.ends), 5.0)
+        if "analyzer" in nodes:
+            result.analyzer_summary = nodes["analyzer"].summary()
+    except KeyboardInterrupt:
+        result.interrupted = True
+    finally:
+        for role, node in reversed(nodes.items()):
+            if role != "monitor":
+                node.close()
+            executor.remove_node(node)
+            node.destroy_node()
+    return result

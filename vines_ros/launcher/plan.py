@@ -1,0 +1,111 @@
+"""What one run starts: its nodes, their parameters (the validated scene, key by key) and the
+start-up counts of the handshake."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from vines_experiment.scene import Scene
+from vines_msgs_py import topics
+from vines_msgs_py.errors import VinesError
+from vines_ros.handshake import format_wait_for
+
+NODE_CLASSES = {
+    "plant": ("vines_ros.plant_node", "PlantNode"),
+    "pll": ("vines_ros.pll_node", "PLLNode"),
+    "analyzer": ("vines_ros.analyzer_node", "AnalyzerNode"),
+}
+"""node role -> (module, started with ``python -m`` in its own process; its node class)."""
+
+
+START_ORDER = ("analyzer", "pll", "plant")
+"""Subscribers first; the handshake makes the order a matter of speed, not correctness."""
+
+
+class RunError(VinesError):
+    """A ``vines run`` request cannot be carried out (a node failed, a timeout)."""
+
+
+@dataclass
+class RunPlan:
+    """What one run starts: its nodes, their parameters and the start-up counts."""
+
+    scene: Scene
+    mode: str = "lockstep"
+    real_time_factor: float = 1.0
+    nodes: tuple[str, ...] = ("plant",)
+    record_dir: Path | None = None
+    watchdog_timeout: float | None = None
+    startup_timeout: float = 20.0
+
+    @property
+    def sim_time(self) -> bool:
+        return self.mode == "lockstep" or self.real_time_factor != 1.0
+
+    def wait_for(self, role: str) -> dict[str, int]:
+        """Minimum matched subscribers per published topic before ``role`` publishes.
+
+        The run monitor subscribes to both events topics and the status; the PLL to the
+        measurement, the plant's events and (sim time) ``/clock``; the plant to commands; the
+        recorder to every topic, and in sim time its time source to ``/clock`` once more.
+        """
+        pll, rec = int("pll" in self.nodes), int("analyzer" in self.nodes)
+        if role == "plant":
+            counts = {
+                topics.MEASUREMENT.name: pll + rec,
+                topics.PLANT_EVENTS.name: 1 + pll + rec,
+                topics.STATE.name: rec,
+                topics.CLOCK.name: (pll + rec) * self.sim_time + rec,
+                topics.DESCRIPTION.name: rec,
+            }
+        else:
+            counts = {
+                topics.COMMAND.name: 1 + rec,
+                topics.PLL_EVENTS.name: 1 + rec,
+                topics.PLL_STATUS.name: 1 + rec,
+                topics.PLL_LOOP.name: rec,
+            }
+        return {topic: count for topic, count in counts.items() if count}
+
+    def parameters(self, role: str) -> dict[str, object]:
+        """ROS parameters of node ``role`` (docs/interfaces.md, "Node parameters")."""
+        params: dict[str, object] = {
+            "mode": self.mode,
+            "real_time_factor": self.real_time_factor,
+            "startup_timeout": self.startup_timeout,
+            "use_sim_time": self.sim_time and role != "plant",  # the plant is the clock
+        }
+        if role in ("plant", "pll"):
+            params["wait_for"] = format_wait_for(self.wait_for(role)) or [""]
+        if role == "plant" and self.watchdog_timeout is not None:
+            params["watchdog_timeout"] = self.watchdog_timeout
+        if role == "analyzer":
+            params["record_dir"] = str(self.record_dir)
+        else:  # the validated scene itself, key by key: nothing to re-read
+            params["scene"] = ""
+            params.update(self.scene.settings())
+        return params
+
+    def write_params_file(self, path: Path) -> Path:
+        """A ROS params file with one section per node."""
+        import yaml
+
+        document = {}
+        for role in self.nodes:
+            name = getattr(_node_module(role), NODE_CLASSES[role][1]).NODE_NAME
+            document[name] = {"ros__parameters": self.parameters(role)}
+        path.write_text(yaml.safe_dump(document, sort_keys=False))
+        return path
+
+
+def _node_module(role: str):
+    import importlib
+
+    module_name = NODE_CLASSES[role][0]
+    try:
+        return importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name != module_name:
+            raise
+        raise RunError(f"the {role} node ({module_name}) is not available") from None
