@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from vines_msgs_py.checks import finite_number
+from vines_msgs_py.checks import bounded_number, whole_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.events import PlantEvent
 from vines_msgs_py.params import RigParameters
@@ -29,15 +29,10 @@ class EndSettings:
 
     def __post_init__(self) -> None:
         for name in ("decay_duration", "inactive_amplitude"):
-            value = finite_number(f"end.{name}", getattr(self, name), EndSettingsError)
-            if value < 0.0:
-                raise EndSettingsError(f"end.{name} must be >= 0, got {value}")
+            value = bounded_number(f"end.{name}", getattr(self, name), EndSettingsError)
             object.__setattr__(self, name, value)
-        periods = self.inactive_periods
-        integral = isinstance(periods, int) or (isinstance(periods, float) and periods.is_integer())
-        if isinstance(periods, bool) or not integral or periods < 1:
-            raise EndSettingsError(f"end.inactive_periods must be an integer >= 1, got {periods!r}")
-        object.__setattr__(self, "inactive_periods", int(periods))
+        periods = whole_number("end.inactive_periods", self.inactive_periods, EndSettingsError)
+        object.__setattr__(self, "inactive_periods", periods)
 
 
 @dataclass

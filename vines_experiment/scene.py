@@ -32,7 +32,7 @@ from typing import Any
 
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.yaml_input import YamlInputError, parse_yaml, read_yaml_file
-from vines_msgs_py.checks import finite_number
+from vines_msgs_py.checks import bounded_number, finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import TABLE1, RigParameters
@@ -61,11 +61,9 @@ class SceneError(VinesError, ValueError):
 def _number(value: Any, where: str, minimum: float | None = None, strict: bool = False) -> float:
     if value is None:
         raise SceneError(f"{where} is required")
-    value = finite_number(where, value, SceneError)
-    if minimum is not None and (value < minimum or (strict and value == minimum)):
-        relation = ">" if strict else ">="
-        raise SceneError(f"{where} must be {relation} {minimum}, got {value}")
-    return value
+    if minimum is None:
+        return finite_number(where, value, SceneError)
+    return bounded_number(where, value, SceneError, minimum, exclusive=strict)
 
 
 # --- the sections that are not a core's own settings ---------------------------------------

@@ -21,6 +21,35 @@ def finite_number(name: str, value: Any, error: type[VinesError] = VinesError) -
     return value
 
 
+def bounded_number(
+    name: str,
+    value: Any,
+    error: type[VinesError] = VinesError,
+    minimum: float = 0.0,
+    *,
+    exclusive: bool = False,
+    unit: str = "",
+) -> float:
+    """:func:`finite_number`, and at least ``minimum`` (above it when ``exclusive``)."""
+    value = finite_number(name, value, error)
+    if value < minimum or (exclusive and value == minimum):
+        relation = ">" if exclusive else ">="
+        raise error(
+            f"{name} must be {relation} {minimum:g}{' ' + unit if unit else ''}, got {value}"
+        )
+    return value
+
+
+def whole_number(
+    name: str, value: Any, error: type[VinesError] = VinesError, minimum: int = 1
+) -> int:
+    """``value`` as an int when it is a whole number >= ``minimum`` (10.0 counts; True does not)."""
+    integral = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
+    if isinstance(value, bool) or not integral or value < minimum:
+        raise error(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
 def finite_or_none(value: Any) -> Any:
     """JSON has no inf or NaN: such a float becomes None (null); anything else is kept."""
     if isinstance(value, float) and not math.isfinite(value):

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from vines_msgs_py.checks import finite_number
+from vines_msgs_py.checks import bounded_number, finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import from_mapping, setting
 
@@ -39,10 +39,7 @@ def _check_finite(name: str, value: Any) -> float:
 
 
 def _check_positive(name: str, value: Any, unit: str) -> float:
-    value = _check_finite(name, value)
-    if value <= 0.0:
-        raise ParameterError(f"{name} must be > 0 {unit}, got {value}")
-    return value
+    return bounded_number(name, value, ParameterError, exclusive=True, unit=unit)
 
 
 @dataclass(frozen=True)
@@ -62,10 +59,7 @@ class RigParameters:
         set_(self, "k", _check_positive("k", self.k, "N/m"))
         set_(self, "m", _check_positive("m", self.m, "kg"))
         set_(self, "b", _check_positive("b", self.b, "m"))
-        c = _check_finite("c", self.c)
-        if c < 0.0:
-            raise ParameterError(f"c must be >= 0 N s/m, got {c}")
-        set_(self, "c", c)
+        set_(self, "c", bounded_number("c", self.c, ParameterError, unit="N s/m"))
         r = _check_finite("r", self.r)
         if not 0.0 <= r <= 1.0:
             raise ParameterError(f"r must lie in [0, 1], got {r}")

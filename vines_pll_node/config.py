@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from vines_msgs_py.checks import finite_number
+from vines_msgs_py.checks import bounded_number, finite_number, whole_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.params import RigParameters
 from vines_msgs_py.settings import check_keys, setting
@@ -128,16 +128,11 @@ def _validate(spec: _Spec, value: Any) -> Any:
     if spec.kind == "phase":
         return value if value == "aligned" else _number(name, value)
     if spec.kind == "count":
-        integral = isinstance(value, int) or (isinstance(value, float) and value.is_integer())
-        if isinstance(value, bool) or not integral or value < 1:
-            raise PLLConfigError(f"pll.{name} must be an integer >= 1, got {value!r}")
-        return int(value)
-    number = _number(name, value)
-    if spec.kind == "positive" and number <= 0.0:
-        raise PLLConfigError(f"pll.{name} must be > 0, got {value!r}")
-    if spec.kind == "nonnegative" and number < 0.0:
-        raise PLLConfigError(f"pll.{name} must be >= 0, got {value!r}")
-    return number
+        return whole_number(f"pll.{name}", value, PLLConfigError)
+    if spec.kind in ("positive", "nonnegative"):
+        exclusive = spec.kind == "positive"
+        return bounded_number(f"pll.{name}", value, PLLConfigError, exclusive=exclusive)
+    return _number(name, value)
 
 
 PRESETS: dict[str, dict[str, Any]] = {

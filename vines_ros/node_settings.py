@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from vines_msgs_py.checks import finite_number
+from vines_msgs_py.checks import bounded_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import setting
 from vines_ros.handshake import parse_wait_for
@@ -20,11 +20,7 @@ class NodeSettingsError(VinesError, ValueError):
 
 
 def _positive(name: str, value: Any, allow_zero: bool = False) -> float:
-    value = finite_number(name, value, NodeSettingsError)
-    if value < 0.0 or (value == 0.0 and not allow_zero):
-        relation = ">= 0" if allow_zero else "> 0"
-        raise NodeSettingsError(f"{name} must be finite and {relation}, got {value}")
-    return value
+    return bounded_number(name, value, NodeSettingsError, exclusive=not allow_zero)
 
 
 @dataclass(frozen=True)
