@@ -22,7 +22,7 @@ from vines_ros.parameters import (
     scene_from,
     settings_from,
 )
-from vines_ros.signals import sigterm_as_keyboard_interrupt
+from vines_ros.signals import stop_signals_raise
 from vines_ros.spinning import BATCH_S, make_executor, spin_until
 
 
@@ -118,7 +118,7 @@ class VinesNode(Node):
         except VinesError as exc:
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return 2
-        with sigterm_as_keyboard_interrupt():
+        with stop_signals_raise():
             node = None
             executor = make_executor(context, executor_kind)
             try:

@@ -8,7 +8,7 @@ from vines_ros.domain import pick_domain_id
 from vines_ros.environment import ros_environment_applied
 from vines_ros.launcher.monitor import RunResult, RunStatusLine, _expected_ends, make_monitor
 from vines_ros.launcher.plan import NODE_CLASSES, START_ORDER, RunError, RunPlan, _node_module
-from vines_ros.signals import sigterm_as_keyboard_interrupt
+from vines_ros.signals import stop_signals_raise
 
 
 # --- one process, one executor -------------------------------------------------------------
@@ -34,7 +34,7 @@ def run_in_process(
     if context is not None:
         return _run_nodes(plan, context, executor, timeout, progress)
     domain_id = domain_id or pick_domain_id()
-    with sigterm_as_keyboard_interrupt(), ros_environment_applied(domain_id):
+    with stop_signals_raise(), ros_environment_applied(domain_id):
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=domain_id)
         executor = make_executor(context, executor_kind)

@@ -14,7 +14,7 @@ from vines_ros.domain import pick_domain_id
 from vines_ros.environment import ros_environment, ros_environment_applied
 from vines_ros.launcher.monitor import RunResult, RunStatusLine, _expected_ends, make_monitor
 from vines_ros.launcher.plan import NODE_CLASSES, START_ORDER, RunError, RunPlan
-from vines_ros.signals import sigterm_as_keyboard_interrupt
+from vines_ros.signals import stop_signals_raise
 
 SHUTDOWN_GRACE_S = 15.0
 """After the plant's end: how long the other nodes get to finish before SIGTERM."""
@@ -61,7 +61,7 @@ def run_processes(
     """Every node as its own process; the run monitor in this one."""
     domain_id = domain_id or pick_domain_id()
     with (
-        sigterm_as_keyboard_interrupt(),
+        stop_signals_raise(),
         ros_environment_applied(domain_id),
         tempfile.TemporaryDirectory(prefix="vines-run-") as params_dir,
     ):
