@@ -6,7 +6,8 @@ Runs the default experiment (``vines run``: the paper's scene, Table 1 rig, PLL 
 from the Fig. 9 state, lock, release at a zero crossing, free decay) in lock-step with
 ``--record``, shortened to keep the bag small: 3 s of decay after the release and samples
 at 500 Hz. The analyzer node's live backbone analysis of that run is stored next to the bag
-as ``<out>.live.json``; the tests check that replaying the bag gives the same points.
+as ``<out>.live.json``; the tests check that replaying the bag gives the same points. The
+new bag must pass ``vines bag check`` (it is checked before the live analysis is written).
 """
 
 from __future__ import annotations
@@ -39,9 +40,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="bag directory to write")
     args = parser.parse_args()
+    from vines_ros.bagcheck import check_bag
+
     analyzer = record_sample(args.out)["analyzer"]
     if analyzer["gaps"]:
         raise SystemExit(f"the recording lost messages: {analyzer['gaps']}")
+    check = check_bag(args.out)
+    if not check.intact:
+        raise SystemExit(f"the new bag is damaged: {'; '.join(check.problems)}")
     live = args.out.with_name(args.out.name + ".live.json")
     live.write_text(json.dumps(analyzer["backbone"], indent=1, allow_nan=False) + "\n")
     size = sum(p.stat().st_size for p in args.out.iterdir())

@@ -47,7 +47,7 @@ def writer_rate(compress: bool, n: int = N_MESSAGES) -> float:
     """Messages/s into BagWriter (serialized bytes in, bag closed at the end)."""
     from rclpy.serialization import serialize_message
 
-    from vines_ros.bagio import BagWriter
+    from vines_ros.bag import BagWriter
 
     data = [serialize_message(m) for m in state_messages(n)]
     with tempfile.TemporaryDirectory() as tmp:
@@ -118,8 +118,8 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
 
 
 WITHOUT_BAG_WRITES = (
-    "import sys; from vines_decay_analyzer import bagio; "
-    "bagio.BagWriter.write = lambda self, connection, log_time, data: None; "
+    "import sys; from vines_ros.bag import BagWriter; "
+    "BagWriter.write = lambda self, connection, log_time, data: None; "
     "from vines_cli.main import main; sys.exit(main(sys.argv[1:]))"
 )
 """``vines`` with the analyzer's subscriptions and callbacks but no bag writing."""

@@ -28,6 +28,9 @@ from vines_pll_node.config import PLLConfig
 from vines_ros.publishing import CountingPublisher
 from vines_ros.qos import qos
 
+WORKLOAD_RUN_ID = "workload"
+"""The run id of the workload's messages when the description names none (docs/interfaces.md:
+every message carries its run's id; an analyzer without one adopts the description's)."""
 DEFAULT_G = 1.1
 """The paper's experiment: Table 1 rig, PLL at G = 1.1 from the Fig. 9 initial conditions."""
 FIG9_INITIAL = {"v": 1.3501, "w": -0.6667, "v_prime": 0.0602, "w_prime": 0.0602}
@@ -56,6 +59,7 @@ def default_run(
         "control_period": 1.0 / config.control_rate,
         "t0": 0.0,
         "nodes": ["plant", "pll", "analyzer"],
+        "run_id": WORKLOAD_RUN_ID,
     }
     return result, description
 
@@ -67,7 +71,9 @@ def _record(kind: str, event: Any) -> Any:
 def run_messages(
     result: ClosedLoopResult, description: dict[str, Any]
 ) -> list[tuple[topics.Topic, Any]]:
-    """(topic, message) in publication order; each node's ``end`` comes last."""
+    """(topic, message) in publication order; each node's ``end`` comes last. Every message
+    carries the description's run id (:data:`WORKLOAD_RUN_ID` if it names none)."""
+    description = {"run_id": WORKLOAD_RUN_ID, **description}
     rig = RigParameters.from_mapping(description["rig"])
     timed: list[tuple[float, int, topics.Topic, Any]] = []
     segments = [e.segment for e in result.plant_events if e.type == "excitation"]
@@ -100,15 +106,18 @@ def run_messages(
         counts[events_topic.name] += 1  # the end event itself
         end = topics.encode_record(topics.END_EVENT, topics.end_fields(counts))
         messages.append((events_topic, end))
-    return messages
+    return [(topic, topics.tag_run(msg, description["run_id"])) for topic, msg in messages]
 
 
 class RunPublisher:
     """Publishes :func:`run_messages` from ``node``, ``batch`` messages at a time."""
 
-    def __init__(self, node: Any) -> None:
+    def __init__(self, node: Any, run_id: str = WORKLOAD_RUN_ID) -> None:
+        from vines_ros.run_guard import RunGuard
+
         names = (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS, topics.PLL_EVENTS)
-        self.publishers = {t.name: CountingPublisher(node, t) for t in names}
+        guard = RunGuard(run_id)  # the publishers tag what they send with its run id
+        self.publishers = {t.name: CountingPublisher(node, t, guard) for t in names}
 
     def matched(self) -> bool:
         return all(p.publisher.get_subscription_count() > 0 for p in self.publishers.values())
@@ -138,17 +147,21 @@ class RunPublisher:
 def write_bag(
     messages: list[tuple[topics.Topic, Any]], path: Any, chunk_bytes: int = 64 * 1024
 ) -> None:
-    """Write ``messages`` straight into a bag (no DDS): for tests of the replay side."""
+    """Write ``messages`` straight into a bag (no DDS), with the recorder's log times and
+    clock (``sim``): for tests of the replay side."""
     from rclpy.serialization import serialize_message
 
-    from vines_ros.bagio import BagWriter
-    from vines_ros.recorder import to_bag_qos
+    from vines_ros.bag import LOG_TIME_CLOCK_KEY, BagWriter
+    from vines_ros.recorder import LogTimes, to_bag_qos
 
-    with BagWriter(path, chunk_bytes=chunk_bytes) as writer:
+    log_time = LogTimes()
+    clock = {LOG_TIME_CLOCK_KEY: "sim"}
+    with BagWriter(path, chunk_bytes=chunk_bytes, custom_data=clock) as writer:
         connections = {}
-        for log_time, (topic, msg) in enumerate(messages, start=1):
+        for topic, msg in messages:
             if topic.name not in connections:
                 connections[topic.name] = writer.add_topic(
                     topic.name, topic.type_name, qos=[to_bag_qos(qos(topic))]
                 )
-            writer.write(connections[topic.name], log_time, serialize_message(msg))
+            data = serialize_message(msg)
+            writer.write(connections[topic.name], log_time(topic, data), data)

@@ -26,6 +26,7 @@ BENCHMARKS = (
     ("extraction bias", ["benchmarks.extraction_bias", "--plots", "docs/benchmarks/extraction"]),
     ("recorder throughput", ["benchmarks.recorder_throughput"]),
     ("ROS 2 runs", ["benchmarks.ros_run"]),
+    ("memory peaks", ["benchmarks.memory_peak"]),
 )
 
 

@@ -4,9 +4,8 @@
 set -uo pipefail
 cd "$(dirname "$0")/.."
 VENV=.venv
-export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
-export FASTRTPS_DEFAULT_PROFILES_FILE="$PWD/vines_ros/fastdds_profile.xml"
-export ROS_DOMAIN_ID=$(( (RANDOM % 90) + 1 ))
+# the DDS environment (loopback-only profile) is set by every vines process and by tests/conftest.py
+# no ROS_DOMAIN_ID: every test and `vines run` reserves its own (vines_ros.domain)
 export MPLBACKEND=Agg
 export PYTHONFAULTHANDLER=1
 

@@ -71,9 +71,10 @@ class RosWorld:
 
     def env(self) -> dict[str, str]:
         """The environment for child processes that must join this world."""
+        from vines_ros.domain import RESERVED_BY_CALLER
         from vines_ros.environment import ros_environment
 
-        return ros_environment(self.domain_id)
+        return {**ros_environment(self.domain_id), RESERVED_BY_CALLER: str(self.domain_id)}
 
 
 @pytest.fixture

@@ -16,7 +16,7 @@ from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig
-from vines_ros.bagio import read_raw_messages
+from vines_ros.bag import read_raw_messages
 
 SAMPLE_BAG = Path(__file__).resolve().parents[1] / "bags" / "default_experiment"
 
@@ -61,7 +61,7 @@ def malformed_state_bag(path: Path) -> Path:
 def damaged_chunk_bag(path: Path) -> Path:
     """A complete vines bag (footer and metadata intact) with bytes flipped inside a chunk."""
     write_bag(FORCED_MESSAGES, path, chunk_bytes=2048)
-    mcap = path / f"{path.name}.mcap"
+    mcap = path / f"{path.name}_0.mcap"
     data = bytearray(mcap.read_bytes())
     middle = len(data) // 4  # inside the chunk records, well before the summary section
     data[middle : middle + 512] = bytes(b ^ 0xFF for b in data[middle : middle + 512])
@@ -91,7 +91,7 @@ def test_bad_input_is_one_clear_error(capsys, tmp_path, make_input, message):
 
 def test_broken_bag_points_to_salvage_and_salvage_repairs_it(capsys, tmp_path):
     bag = forced_run_bag(tmp_path / "bag")
-    mcap = bag / "bag.mcap"
+    mcap = bag / "bag_0.mcap"
     (bag / "metadata.yaml").unlink()
     data = mcap.read_bytes()
     mcap.write_bytes(data[: len(data) * 2 // 3])  # no footer, a torn chunk at the end

@@ -30,14 +30,16 @@ def test_replay_equals_the_live_analysis_of_the_recorded_run(capsys):
 
 
 def test_the_bare_mcap_file_replays_like_the_bag_directory(capsys):
-    assert main(["backbone", str(SAMPLE / "default_experiment.mcap"), "--json"]) == 0
+    assert main(["backbone", str(SAMPLE / "default_experiment_0.mcap"), "--json"]) == 0
     bare = json.loads(capsys.readouterr().out)
     assert_close_tree(bare["points"], json.loads(LIVE.read_text())["points"])
 
 
-def test_sample_bag_is_small_and_self_describing():
-    from vines_ros.bagio import read_run
+def test_sample_bag_is_intact_small_and_self_describing(capsys):
+    from vines_ros.bag import read_run
 
+    assert main(["bag", "check", str(SAMPLE)]) == 0
+    assert "intact" in capsys.readouterr().out
     assert sum(p.stat().st_size for p in SAMPLE.iterdir()) < 5e6
     run = read_run(SAMPLE)
     assert {"plant", "pll"} <= set(run.description["nodes"])

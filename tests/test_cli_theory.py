@@ -116,24 +116,43 @@ def test_plastic_rig_warns_on_stderr(capsys):
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["theory", "--G", "-1"], "--G must be"),
+        (["theory", "--G", "-1"], "--G must lie in (0, 1e+06]"),
+        (["theory", "--G", "1e300"], "--G must lie in (0, 1e+06]"),
+        (["theory", "--sigma", "1e300", "--json"], "--sigma must lie in [-1e+06, 1e+06]"),
         (["theory", "--set", "rig.r=1.5"], "r must lie in [0, 1]"),
-        (["theory", "--set", "rig.M=0"], "M must be > 0"),
+        (["theory", "--set", "rig.M=0"], "M must lie in [1e-06, 1e+07] kg"),
+        (["theory", "--set", "rig.k=1e100"], "k must lie in [0.001, 1e+12] N/m"),
+        (["theory", "--plot", ""], "--plot: the path is empty"),
+        (["theory", "--plot", "/proc/x"], "--plot /proc/x: cannot create directory"),
+        (["design", "--q1-max", "1e300", "--q1-min", "0.006", "--damping", "0.01"], "q1_max"),
+        (["design", "--q1-max", "0.03", "--q1-min", "0.006", "--damping", "1.5"], "below 1"),
         (["design", "--q1-max", "0.006", "--q1-min", "0.03", "--damping", "0.01"], "q1_min"),
         (["design", "--q1-max", "0.03", "--q1-min", "0.006", "--damping", "0.001"], "D_LO"),
     ],
 )
 def test_bad_input_exits_2_without_traceback(capsys, argv, message):
     assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert message in captured.err and "Traceback" not in captured.err
+    assert len(captured.err.splitlines()) == 1 and captured.out == ""
+
+
+def test_unparsable_flag_is_one_argparse_line(capsys):
+    assert main(["theory", "--G", "lots"]) == 2
     err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
+    assert err.splitlines() == [
+        "vines theory: error: argument --G: invalid float value: 'lots' (see vines theory --help)"
+    ]
 
 
-def test_unparsable_flag_is_an_argparse_error(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["theory", "--G", "lots"])
-    assert exc.value.code == 2
-    assert "invalid float value" in capsys.readouterr().err
+def test_extreme_rig_in_range_gives_finite_json(capsys):
+    """At the corners of the rig ranges and at the largest G and |sigma| every number printed
+    is finite or null (JSON has no inf or NaN)."""
+    argv = ["theory", "--scene", "free_decay_fig9", "--G", "1e6", "--sigma=-1e6", "--json"]
+    corner = ["rig.M=1e-6", "rig.m=1e-6", "rig.k=1e-3", "rig.c=1e10", "rig.b=1e-9", "rig.r=1"]
+    out = _run_json(capsys, argv + [a for s in corner for a in ("--set", s)])
+    assert out["lambda"] == pytest.approx(1e10 / (1e-6 * math.sqrt(1e-3 / 1e-6)))
+    assert out["R"] == 0.0 and out["xi"] is None
 
 
 def test_resonance_is_an_equilibrium_of_54_at_its_own_detuning(capsys):

@@ -77,5 +77,5 @@ def test_impossible_requests_raise(args, message):
 
 
 def test_bad_lo_parameters_name_the_parameter():
-    with pytest.raises(DesignError, match="M must be > 0"):
+    with pytest.raises(DesignError, match=r"M must lie in \["):
         design_nes(0.03, 0.006, 0.01, (-1.0, 2.53, 11680.0))

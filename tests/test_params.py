@@ -1,6 +1,7 @@
 """Rig parameter model: Table 1, normalization (3)-(6), (40), round trips, validation."""
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -34,7 +35,7 @@ def test_normalized_definitions():
     assert rig.tau_from_t(2.0) == pytest.approx(10.0)
 
 
-positive = st.floats(1e-3, 1e3, allow_nan=False)
+positive = st.floats(1e-2, 1e3, allow_nan=False)  # inside every RANGES entry, with margin
 
 
 @settings(max_examples=60, deadline=None)
@@ -64,11 +65,16 @@ def test_state_round_trip_and_barycentric_definition(values):
 @pytest.mark.parametrize(
     ("field", "value", "fragment"),
     [
-        ("M", 0.0, "M must be > 0"),
-        ("m", -1.0, "m must be > 0"),
-        ("k", -5.0, "k must be > 0"),
-        ("b", 0.0, "b must be > 0"),
-        ("c", -0.1, "c must be >= 0"),
+        ("M", 0.0, "M must lie in [1e-06, 1e+07] kg"),
+        ("m", -1.0, "m must lie in [1e-06, 1e+07] kg"),
+        ("k", -5.0, "k must lie in [0.001, 1e+12] N/m"),
+        ("b", 0.0, "b must lie in [1e-09, 1000] m"),
+        ("c", -0.1, "c must lie in [0, 1e+10] N s/m"),
+        ("k", 1e100, "k must lie in [0.001, 1e+12] N/m, got 1e+100"),
+        ("M", 1e-300, "M must lie in [1e-06, 1e+07] kg"),
+        ("m", 1e300, "m must lie in [1e-06, 1e+07] kg"),
+        ("b", 1e-171, "b must lie in [1e-09, 1000] m"),
+        ("c", 1e300, "c must lie in [0, 1e+10] N s/m"),
         ("r", 1.5, "r must lie in [0, 1]"),
         ("r", -0.1, "r must lie in [0, 1]"),
         ("M", math.nan, "M must be finite"),
@@ -77,7 +83,7 @@ def test_state_round_trip_and_barycentric_definition(values):
     ],
 )
 def test_bad_parameters_raise_naming_the_parameter(field, value, fragment):
-    with pytest.raises(ParameterError, match=fragment.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ParameterError, match=re.escape(fragment)):
         RigParameters(**{field: value})
 
 

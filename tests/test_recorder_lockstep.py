@@ -14,8 +14,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
 from vines_msgs_py import topics
-from vines_ros.bagio import open_bag
-from vines_ros.domain import reserve_domain_id
+from vines_ros.bag import bag_log_time_clock, open_bag, read_raw_messages
 
 pytestmark = pytest.mark.ros
 
@@ -25,19 +24,16 @@ def recorded(tmp_path_factory):
     """``vines run --record`` of the paper's experiment, cut at 2 s (still locking)."""
     bag = tmp_path_factory.mktemp("lockstep") / "bag"
     argv = ["run", "--record", str(bag), "--json", "--set", "duration=2.0"]
-    with reserve_domain_id() as domain:
-        proc = subprocess.run(
-            [sys.executable, "-m", "vines_cli", *argv, "--domain-id", str(domain.domain_id)],
-            capture_output=True,
-            text=True,
-            timeout=120,
-        )
+    proc = subprocess.run(  # on a free domain that `vines run` reserves
+        [sys.executable, "-m", "vines_cli", *argv], capture_output=True, text=True, timeout=120
+    )
     assert proc.returncode == 0, proc.stderr
     return bag, json.loads(proc.stdout)["analyzer"]
 
 
 def test_every_published_message_is_recorded(recorded):
-    """Received equals what each node says it published (its ``end`` event), per topic."""
+    """Received equals what each node says it published (its ``end`` event), per topic; the
+    bag holds them all but ``/clock``, which the log times repeat."""
     bag, analyzer = recorded
     assert analyzer["gaps"] == {}
     published = {t: c["published"] for t, c in analyzer["messages"].items() if c["published"]}
@@ -48,7 +44,26 @@ def test_every_published_message_is_recorded(recorded):
         in_bag = Counter(c.topic for c, _, _ in reader.messages())
     finally:
         reader.close()
-    assert dict(in_bag) == published
+    assert dict(in_bag) == {t: n for t, n in published.items() if t != topics.CLOCK.name}
+
+
+def test_log_times_are_the_sample_times_in_sim_time(recorded):
+    """Every state sample's log time is its own stamp (one log time per sample, not one per
+    control step), and the bag says the log times are sim time."""
+    bag, _ = recorded
+    state = [m for m in read_raw_messages(bag) if m.topic == topics.STATE.name]
+    reader = open_bag(bag)
+    try:
+        stamps = [
+            topics.stamp_nanoseconds(reader.deserialize(raw, c.msgtype).header.stamp)
+            for c, _, raw in reader.messages()
+            if c.topic == topics.STATE.name
+        ]
+    finally:
+        reader.close()
+    assert [m.log_time_ns for m in state] == stamps
+    assert len(set(stamps)) == len(stamps) > 1000
+    assert bag_log_time_clock(bag) == "sim"
 
 
 def test_messages_are_in_order_and_commands_answer_measurements(recorded):
@@ -74,8 +89,12 @@ def test_messages_are_in_order_and_commands_answer_measurements(recorded):
 def test_mcap_reads_the_same_bag(recorded):
     bag, analyzer = recorded
     with next(bag.glob("*.mcap")).open("rb") as stream:
-        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
         counts = Counter(channel.topic for _, channel, _, _ in reader.iter_decoded_messages())
     assert counts == Counter(
-        {t: c["received"] for t, c in analyzer["messages"].items() if c["received"]}
+        {
+            t: c["received"]
+            for t, c in analyzer["messages"].items()
+            if c["received"] and t != topics.CLOCK.name
+        }
     )

@@ -1,5 +1,5 @@
 """The analyzer node records a lock-step-paced run completely, and its live analysis equals
-the replay of its bag (vines_ros.recorder, analyzer_node, bagio; vines_cli.backbone)."""
+the replay of its bag (vines_ros.recorder, analyzer_node, bag; vines_cli.backbone)."""
 
 from __future__ import annotations
 
@@ -13,10 +13,15 @@ from mcap_ros2.decoder import DecoderFactory
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
 
-from benchmarks.recorder_workload import RunPublisher, default_run, run_messages
+from benchmarks.recorder_workload import (
+    WORKLOAD_RUN_ID,
+    RunPublisher,
+    default_run,
+    run_messages,
+)
 from vines_msgs_py import topics
 from vines_ros.analyzer_node import AnalyzerNode
-from vines_ros.bagio import open_bag
+from vines_ros.bag import bag_log_time_clock, open_bag, read_raw_messages
 from vines_ros.qos import qos
 
 pytestmark = pytest.mark.ros
@@ -31,13 +36,18 @@ def messages():
 def record(ros, messages, bag_dir) -> AnalyzerNode:
     import rclpy
 
-    parameters = [Parameter("record_dir", value=str(bag_dir))]
+    # the run id as `vines run` gives it (else samples that overtake the description, from
+    # which the analyzer would adopt it, are rejected)
+    parameters = [
+        Parameter("record_dir", value=str(bag_dir)),
+        Parameter("run_id", value=WORKLOAD_RUN_ID),
+    ]
     analyzer = ros.add(AnalyzerNode(parameters, context=ros.context))
     publisher = RunPublisher(ros.add(rclpy.create_node("fake_plant_and_pll", context=ros.context)))
     assert ros.spin_until(publisher.matched, 10.0)
 
-    def received() -> int:
-        return sum(c.received for c in analyzer.recorder.counts.values())
+    def received() -> int:  # every message that arrived, written or rejected
+        return sum(c.received + c.rejected for c in analyzer.recorder.counts.values())
 
     publisher.publish(messages, lambda: ros.executor.spin_once(timeout_sec=0.01), received)
     assert ros.spin_until(lambda: analyzer.finished, 30.0)
@@ -72,16 +82,27 @@ def test_every_published_message_is_in_the_bag_in_order(ros, messages, tmp_path)
         assert recorded[name] == sent, name
     assert offered[topics.DESCRIPTION.name].durability.name == "TRANSIENT_LOCAL"
 
-    with (tmp_path / "bag" / "bag.mcap").open("rb") as stream:
+    with (tmp_path / "bag" / "bag_0.mcap").open("rb") as stream:
+        reader = make_reader(stream, validate_crcs=True, decoder_factories=[DecoderFactory()])
         decoded = [
-            (channel.topic, msg)
-            for _, channel, _, msg in make_reader(
-                stream, decoder_factories=[DecoderFactory()]
-            ).iter_decoded_messages(log_time_order=False)
+            (channel.topic, message.log_time, msg)
+            for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=False)
         ]
-    state = [topics.decode_state(m) for name, m in decoded if name == topics.STATE.name]
+    state = [topics.decode_state(m) for name, _, m in decoded if name == topics.STATE.name]
     sent_state = [topics.decode_state(m) for t, m in messages if t == topics.STATE]
     assert state == sent_state
+
+    # log times: a sample's is its own stamp (full resolution); the others', the latest stamp
+    stamps = [round(s.t * 1e9) for s in sent_state]
+    assert [t for name, t, _ in decoded if name == topics.STATE.name] == stamps
+    latest, others = 0, []
+    for name, log_time, _ in decoded:
+        if name == topics.STATE.name:
+            latest = log_time
+        else:
+            others.append((log_time, latest))
+    assert all(log_time == expected for log_time, expected in others)
+    assert bag_log_time_clock(tmp_path / "bag") == "plant"  # the node does not use /clock
 
 
 @pytest.mark.parametrize("ros", ["events"], indirect=True)
@@ -126,10 +147,52 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
 
 
 @pytest.mark.parametrize("ros", ["events"], indirect=True)
-def test_a_foreign_malformed_message_is_recorded_and_reported_not_fatal(ros, messages, tmp_path):
+def test_a_foreign_message_is_rejected_counted_and_not_fatal(ros, messages, tmp_path):
+    """A description without the run id (a foreign publisher's) is refused by the analyzer's
+    run guard (its ``accept`` hook): not in the bag, counted, and the analysis goes on."""
     from std_msgs.msg import String
 
     foreign = [(topics.DESCRIPTION, String(data="this is not JSON"))]
     analyzer = record(ros, foreign + list(messages), tmp_path / "bag")
-    assert analyzer.summary()["messages"][topics.DESCRIPTION.name]["received"] == 2
-    assert "does not follow docs/interfaces.md" in analyzer.result["error"]
+    counts = analyzer.recorder.counts[topics.DESCRIPTION.name]
+    assert (counts.received, counts.rejected) == (1, 1)
+    assert "points" in analyzer.result, analyzer.result
+    descriptions = read_raw_messages(tmp_path / "bag", [topics.DESCRIPTION.name])
+    assert len(list(descriptions)) == 1
+
+
+def test_the_accept_hook_keeps_refused_messages_out_of_the_bag_and_counts_them(ros, tmp_path):
+    """A message ``accept`` refuses is neither written nor tapped, and counts as rejected."""
+    import rclpy
+
+    from vines_ros.recorder import Recorder, own_time_ns
+
+    def even_milliseconds(topic: str, data: bytes) -> bool:
+        return own_time_ns(data) // 1_000_000 % 2 == 0
+
+    tapped = []
+    node = ros.add(rclpy.create_node("recorder_with_accept", context=ros.context))
+    recorder = Recorder(
+        node,
+        tmp_path / "bag",
+        [topics.STATE],
+        accept=even_milliseconds,
+        tap=lambda topic, data: tapped.append(data),
+        tapped=[topics.STATE.name],
+    )
+    publisher = node.create_publisher(
+        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
+    )
+    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+    for k in range(6):
+        publisher.publish(
+            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
+        )
+    count = recorder.counts[topics.STATE.name]
+    assert ros.spin_until(lambda: count.received + count.rejected == 6, 10.0)
+    report = recorder.close()
+    assert (count.received, count.rejected) == (3, 3)
+    recorded = [m.log_time_ns for m in read_raw_messages(tmp_path / "bag")]
+    assert recorded == [0, 2_000_000, 4_000_000]
+    assert [own_time_ns(data) for data in tapped] == recorded
+    assert "3 rejected (foreign or malformed)" in report.summary()

@@ -1,23 +1,34 @@
-"""The analyzer process under SIGTERM and SIGINT (valid bag) and SIGKILL (salvage recovers
-all but the documented tail: at most one chunk) (recorder.py, node.py, salvage.py)."""
+"""Stop signals and kills never leave a bag that lies (recorder.py, node_base.py, bag/,
+salvage.py, bagcheck.py).
+
+* SIGTERM or SIGINT to the analyzer process: the bag is closed and passes ``vines bag check``.
+* SIGKILL: the bag is unfinished; ``vines bag salvage`` recovers all but the documented tail
+  (at most one chunk) and says what it could not recover.
+* A stop signal to a random node of ``vines run --processes --record`` at a random instant:
+  the run stops, and its bag passes ``vines bag check`` (or, had the analyzer been killed,
+  salvage recovers it). The outcome counts are printed (``pytest -s``)."""
 
 from __future__ import annotations
 
+import os
 import random
 import signal
 import subprocess
 import sys
 import time
+from collections import Counter
+from pathlib import Path
 
 import pytest
 
 from vines_msgs_py import topics
-from vines_ros.bagio import (
+from vines_ros.bag import (
     DEFAULT_CHUNK_BYTES,
     BrokenBagError,
     open_bag,
     read_raw_messages,
 )
+from vines_ros.bagcheck import check_bag
 from vines_ros.qos import qos
 from vines_ros.recorder import DEFAULT_FLUSH_PERIOD
 from vines_ros.salvage import salvage_bag
@@ -40,6 +51,8 @@ def start_analyzer(ros, bag_dir) -> subprocess.Popen:
             "--ros-args",
             "-p",
             f"record_dir:={bag_dir}",
+            "-p",
+            f"run_id:={RUN_ID}",
         ],
         env=ros.env(),
         stdout=subprocess.PIPE,
@@ -51,6 +64,8 @@ def start_analyzer(ros, bag_dir) -> subprocess.Popen:
 TAG = random.SystemRandom().uniform(1.0, 2.0)
 """Marks this test's samples (base_force): another test run on the same domain id must not
 be mistaken for a hole or a duplicate."""
+RUN_ID = "signals-test"
+"""The run id the analyzer accepts (its run guard drops messages without it)."""
 
 
 class StatePublisher:
@@ -83,7 +98,7 @@ class StatePublisher:
         while (elapsed := time.monotonic() - start) < seconds:
             while self.sent < (elapsed + 0.01) * RATE:
                 sample = topics.JointSample(self.sent * 1e-3, float(self.sent), 0.0, 0.0, 0.0, TAG)
-                self.publisher.publish(topics.encode_state(sample))
+                self.publisher.publish(topics.tag_run(topics.encode_state(sample), RUN_ID))
                 self.sent += 1
             time.sleep(0.005)
 
@@ -127,8 +142,9 @@ def test_stop_signal_mid_run_leaves_a_valid_complete_bag(ros, tmp_path, no_shm_l
         publisher.publish_for(0.3)
     finally:
         code, err = stop(proc, sig)
-    assert code == 0, err
-    assert (bag / "metadata.yaml").is_file()
+    assert code in (0, 128 + sig), err  # a clean stop (node_base: 128 + the signal's number)
+    check = check_bag(bag)
+    assert check.intact, check.problems
     numbers = recorded_numbers(bag)
     assert numbers == list(range(len(numbers)))  # in order, no hole
     assert before_quiet <= len(numbers) <= publisher.sent
@@ -148,6 +164,7 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
     assert code == -signal.SIGKILL
     with pytest.raises(BrokenBagError, match="vines bag salvage"):
         open_bag(bag)
+    assert not check_bag(bag).intact
     report = salvage_bag(bag, tmp_path / "salvaged")
     numbers = recorded_numbers(tmp_path / "salvaged")
     assert report.messages[topics.STATE.name] >= len(numbers)
@@ -156,10 +173,89 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
     per_chunk = DEFAULT_CHUNK_BYTES // record + 1
     in_flight = int(0.25 * RATE)  # acknowledged but not yet taken by a callback (generous)
     lost = publisher.sent - len(numbers)
+    print(f"\nSIGKILL: {lost} of {publisher.sent} samples lost; salvage: {report.summary()}")
     assert lost <= min(per_chunk, DEFAULT_FLUSH_PERIOD * RATE) + in_flight
+    assert "never closed" in report.summary()  # what the writer held in memory is named
 
 
 def _state_cdr() -> bytes:
     from rclpy.serialization import serialize_message
 
     return serialize_message(topics.encode_state(topics.JointSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
+
+
+# --- a signal to any node of a real run ----------------------------------------------------
+ROLES = {"plant": "vines_ros.plant_node", "pll": "vines_ros.pll_node"}
+ROLES["analyzer"] = "vines_ros.analyzer_node"
+
+
+def node_processes(parent: int) -> dict[str, int]:
+    """The node processes ``vines run --processes`` started: role -> pid (from /proc)."""
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            command = (entry / "cmdline").read_bytes().split(b"\0")
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) != parent:
+            continue
+        for role, module in ROLES.items():
+            if module.encode() in command:
+                found[role] = int(entry.name)
+    return found
+
+
+def signal_trial(bag: Path, role: str, sig: int, rng: random.Random) -> str:
+    """``vines run --processes --record bag`` with ``sig`` to the node ``role`` at a random
+    instant once the bag exists (the handshake or the run itself); what became of the bag."""
+    command = ["run", "--processes", "--record", str(bag), "--set", "duration=25"]
+    run = subprocess.Popen(  # vines run reserves a free domain id itself
+        [sys.executable, "-m", "vines_cli", *command],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        deadline, children = time.monotonic() + 30.0, {}
+        while time.monotonic() < deadline and run.poll() is None:
+            children = node_processes(run.pid)
+            if role in children and bag.exists():
+                break
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 2.0))  # the run lasts about 1.5 s of wall time
+        if role in children:
+            os.kill(children[role], sig)
+        _, err = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+            run.communicate()
+    name = f"{signal.Signals(sig).name} to {role}"
+    if "Traceback" in err:  # stopped while importing, before its handlers: not the bag's matter
+        name += " (in its start-up: a traceback)"
+    if not bag.exists():  # the run stopped before the analyzer had created it
+        return f"{name}: no bag (stopped before recording began)"
+    check = check_bag(bag)
+    if check.intact:
+        return f"{name}: bag intact"
+    report = salvage_bag(bag, bag.with_name(bag.name + "_salvaged"))
+    assert report.dropped or report.unclosed_files, report.summary()
+    return f"{name}: salvaged ({report.total} messages)"
+
+
+def test_a_stop_signal_to_any_node_leaves_a_bag_that_checks_intact(tmp_path):
+    rng = random.Random(int(os.environ.get("VINES_SIGNAL_SEED", "7")))
+    outcomes: Counter[str] = Counter()
+    signals = (signal.SIGTERM, signal.SIGINT)
+    for trial in range(int(os.environ.get("VINES_SIGNAL_TRIALS", "3"))):
+        role, sig = sorted(ROLES)[trial % 3], signals[trial // 3 % 2]  # each node in turn
+        outcomes[signal_trial(tmp_path / f"bag{trial}", role, sig, rng)] += 1
+    clean_dead_shared_memory()
+    print(f"\nsignals to random nodes: {sum(outcomes.values())} trials")
+    for outcome, count in sorted(outcomes.items()):
+        print(f"  {count}  {outcome}")
+    # SIGINT and SIGTERM are clean stops: nothing needs salvage
+    assert not any("salvaged" in outcome for outcome in outcomes), outcomes

@@ -52,7 +52,7 @@ def test_pll_parameters_reach_the_pll(ros):
     [
         ("typo", 1, "unknown parameter(s) typo"),
         ("rig.mass", 1.0, "unknown parameter(s) rig.mass"),
-        ("rig.m", -1.0, "m must be > 0"),
+        ("rig.m", -1.0, r"m must lie in \["),
         ("mode", "fast", "mode must be one of"),
         ("watchdog_timeout", float("nan"), "watchdog_timeout must be finite"),
         ("pll.K_p", "high", "pll.K_p must be a number"),

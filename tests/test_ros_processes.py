@@ -73,8 +73,9 @@ def test_sigterm_stops_every_process_cleanly(ros, no_shm_leftovers):
     finally:
         kill_session(proc.pid)  # nothing, unless something hung
         proc.wait(timeout=10)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 128 + signal.SIGTERM, err
     assert "interrupted" in out
+    assert "Traceback" not in err and "Exception" not in err  # stopped between callbacks
     assert orphans == []
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
+import numpy as np
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
@@ -77,11 +78,62 @@ def test_event_record_round_trip(reader):
     assert record.fields["t"] == 1.0 / 3.0
 
 
-def test_end_record_is_recognised_without_decoding():
-    end = serialize_message(topics.encode_record(topics.END_EVENT, {"t": 1.0}))
-    assert topics.is_end_record(end)
+def tagged(msg, run_id: str):
+    return serialize_message(topics.tag_run(msg, run_id))
+
+
+@pytest.mark.parametrize("run_id", ["", "a", "abc", "0123456789abcdef", "x" * 64])
+def test_end_record_is_recognised_without_decoding(run_id):
+    """Every run-id length (4-byte alignment of the label that follows) and other kinds."""
+    end = tagged(topics.encode_record(topics.END_EVENT, {"t": 1.0}), run_id)
+    assert topics.is_end_record(end, run_id)
+    assert not topics.is_end_record(end, run_id + "0")
     for kind in ("impact", "endx", "en"):
-        assert not topics.is_end_record(serialize_message(topics.encode_record(kind, {"t": 1.0})))
+        record = tagged(topics.encode_record(kind, {"t": 1.0}), run_id)
+        assert not topics.is_end_record(record, run_id)
+
+
+SAMPLE = topics.JointSample(0.25, 1e-3, 0.1, -1e-3, 0.2, 3.0)
+TAGGED_MESSAGES = {
+    "state": lambda: topics.encode_state(SAMPLE),
+    "record": lambda: topics.encode_record("impact", {"t": 1.0, "wall": -1.0}),
+    "command": lambda: topics.encode_command(0.5, [ExcitationSegment(0.5, 1e-3, 0.0, 6.0)]),
+    "status": lambda: topics.encode_status(2.5, "locked", {"sigma_c": 0.1}),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(TAGGED_MESSAGES))
+@pytest.mark.parametrize("run_id", ["0123456789abcdef", "r", "run-id_7"])
+def test_run_id_travels_in_every_tagged_message(kind, run_id):
+    """Raw bytes (recorder, PLL) and decoded messages (nodes) agree on the run id."""
+    msg = topics.tag_run(TAGGED_MESSAGES[kind](), run_id)
+    assert topics.run_id_of(msg) == run_id
+    raw = serialize_message(msg)
+    type_name = f"{type(msg).__module__.split('.')[0]}/msg/{type(msg).__name__}"
+    assert topics.raw_run_id(type_name, raw) == run_id
+    decoded = deserialize_message(raw, type(msg))
+    assert topics.run_id_of(decoded) == run_id
+
+
+def test_foreign_messages_carry_no_run_id():
+    """What anybody else might publish on a vines topic: no id, so a guard drops it."""
+    Array = topics.message_class("std_msgs/msg/Float64MultiArray")
+    JointState = topics.message_class("sensor_msgs/msg/JointState")
+    empty = Array()
+    assert topics.run_id_of(empty) is None
+    assert topics.raw_run_id("std_msgs/msg/Float64MultiArray", serialize_message(empty)) is None
+    dims = topics.message_class("std_msgs/msg/MultiArrayDimension")
+    labelled = Array(data=[1.0] * 6)
+    labelled.layout.dim = [dims(label="segment", size=1, stride=4)]
+    assert topics.raw_run_id("std_msgs/msg/Float64MultiArray", serialize_message(labelled)) is None
+    assert topics.raw_run_id("sensor_msgs/msg/JointState", serialize_message(JointState())) == ""
+    for junk in (b"", b"\x00\x01", b"\x00\x01\x00\x00\xff\xff\xff\xff", bytes(range(64))):
+        for type_name in ("std_msgs/msg/Float64MultiArray", "sensor_msgs/msg/JointState"):
+            assert topics.raw_run_id(type_name, junk) in (None, "")
+    with pytest.raises(ValueError, match="run dimension"):
+        topics.decode_command(empty)
+    with pytest.raises(ValueError, match="run dimension"):
+        topics.decode_record(labelled)
 
 
 def test_end_record_counts():
@@ -138,3 +190,25 @@ def test_all_topics_have_importable_types():
     for topic in topics.ALL_TOPICS:
         assert topic.msg_class().__name__ == topic.type_name.rsplit("/", 1)[1]
         assert qos(topic).depth == topic.depth
+
+
+@pytest.mark.parametrize("run_id", ["", "abc", "0123456789abcdef", "r" * 63])
+def test_bulk_serialized_states_decode_like_encoded_ones(run_id):
+    """state_cdr's records are what encode_state + rclpy give: rclpy and rosbags decode them
+    to the same message, stamps rounded as stamp_fields rounds them."""
+    from vines_msgs_py.state_cdr import serialize_states
+
+    rng = np.random.default_rng(7)
+    n = 50
+    t = np.concatenate([[0.0, 0.5e-9, 1.5e-9, 2.0**-20], np.sort(rng.uniform(0.0, 1e4, n - 4))])
+    columns = [rng.normal(scale=10.0 ** rng.integers(-8, 8), size=n) for _ in range(5)]
+    rows = serialize_states(run_id, t, *columns)
+    assert len(rows) == n
+    for i, data in enumerate(rows):
+        sample = topics.JointSample(t[i], *(float(c[i]) for c in columns))
+        reference = topics.tag_run(topics.encode_state(sample), run_id)
+        assert len(data) == len(serialize_message(reference))
+        assert deserialize_message(data, topics.STATE.msg_class()) == reference
+        decoded = TYPESTORE.deserialize_cdr(data, topics.STATE.type_name)
+        assert topics.decode_state(decoded) == topics.decode_state(reference)
+        assert topics.raw_run_id(topics.STATE.type_name, data) == run_id

@@ -134,9 +134,65 @@ def test_unusable_output_directory_and_unreadable_scene_are_clear_errors(tmp_pat
     not_a_directory = tmp_path / "file"
     not_a_directory.write_text("")
     assert main(["simulate", "free_decay_fig9", "--out", str(not_a_directory)]) == 2
-    assert "output directory" in capsys.readouterr().err
+    assert "exists and is not a directory" in capsys.readouterr().err
     binary = tmp_path / "scene.yaml"
     binary.write_bytes(b"\xff\xfe\x00")
     assert main(["simulate", str(binary), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "cannot read scene" in err and "Traceback" not in err
+
+
+# --- the output directory: no mixing with earlier outputs, nothing left of a failed run ---
+def _files(directory):
+    return sorted(p.name for p in directory.iterdir())
+
+
+def test_rerun_into_earlier_outputs_is_refused_without_force(tmp_path, capsys):
+    argv = ["simulate", "free_decay_fig9", "--out", str(tmp_path), "--set", "duration=1"]
+    assert main(argv) == 0
+    before = {name: (tmp_path / name).read_bytes() for name in _files(tmp_path)}
+    capsys.readouterr()
+    assert main([*argv, "--set", "rig.r=0.5"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "--force" in err
+    assert all(name in err for name in ("samples.csv", "impacts.csv", "summary.json"))
+    assert {name: (tmp_path / name).read_bytes() for name in _files(tmp_path)} == before
+
+
+def test_force_replaces_every_earlier_output(tmp_path):
+    pll = ["simulate", "paper_experiment", "--out", str(tmp_path), "--set", "duration=0.5"]
+    assert main(pll) == 0 and (tmp_path / "pll.csv").exists()
+    free = ["simulate", "free_decay_fig9", "--out", str(tmp_path), "--set", "duration=1"]
+    assert main([*free, "--force"]) == 0
+    assert _files(tmp_path) == ["events.csv", "impacts.csv", "samples.csv", "summary.json"]
+    assert json.loads((tmp_path / "summary.json").read_text())["mode"] == "free"
+
+
+def test_a_failed_run_leaves_no_files(tmp_path, monkeypatch, capsys):
+    """Neither half-written files nor, with --force, the earlier outputs it was to replace."""
+    from vines_experiment import limits
+
+    argv = ["simulate", "free_decay_fig9", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    monkeypatch.setattr(limits, "MAX_EVENTS_PER_RUN", 10)  # the decay has many more impacts
+    assert main(argv) == 2  # refused: earlier outputs, they stay
+    assert "summary.json" in _files(tmp_path)
+    assert main([*argv, "--force"]) == 2
+    assert "MAX_EVENTS_PER_RUN" in capsys.readouterr().err
+    assert _files(tmp_path) == []
+
+
+def test_partial_files_of_a_killed_run_are_not_outputs_and_are_replaced(tmp_path):
+    (tmp_path / "samples.csv.partial").write_text("t,q1\n0.0,")
+    (tmp_path / "pll.csv.partial").write_text("t")
+    assert main(["simulate", "free_decay_fig9", "--out", str(tmp_path)]) == 0
+    assert _files(tmp_path) == ["events.csv", "impacts.csv", "samples.csv", "summary.json"]
+    assert read_csv(tmp_path / "samples.csv")[0]["t"] == "0"
+
+
+def test_huge_sample_rate_is_a_one_line_error_not_an_array_error(tmp_path, capsys):
+    argv = ["simulate", "free_decay_fig9", "--out", str(tmp_path / "out")]
+    assert main([*argv, "--set", "output.sample_rate=1e9"]) == 2  # 5e9 samples
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "sample_rate" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()

@@ -1,7 +1,8 @@
-"""``vines backbone BAG`` and ``vines bag salvage BROKEN OUTDIR``: replay and repair bags.
+"""``vines backbone BAG``, ``vines bag salvage BROKEN OUTDIR``, ``vines bag check BAG``: replay,
+repair and check bags.
 
 ``backbone`` decodes a recorded run (bag directory or bare ``.mcap``) with
-:func:`~vines_ros.bagio.read_run`, the same assembly the live analyzer uses, runs
+:func:`~vines_ros.bag.read_run`, the same assembly the live analyzer uses, runs
 :func:`~vines_decay_analyzer.extraction.extract_backbone` and prints the backbone points,
 regimes, residuals against (66) and the decay-rate / damping figures (or one JSON object).
 """
@@ -15,7 +16,7 @@ from typing import Any
 
 
 def add_parser(subparsers) -> None:
-    """Register ``backbone`` and ``bag`` (``salvage``) on the ``vines`` subparsers."""
+    """Register ``backbone`` and ``bag`` (``salvage``, ``check``) on the ``vines`` subparsers."""
     from vines_decay_analyzer.estimators import FREQUENCY_METHODS
 
     p = subparsers.add_parser(
@@ -35,7 +36,7 @@ def add_parser(subparsers) -> None:
     )
     p.set_defaults(func=run_backbone)
 
-    bag = subparsers.add_parser("bag", help="bag utilities (salvage a killed recording)")
+    bag = subparsers.add_parser("bag", help="bag utilities (check a bag, salvage a broken one)")
     bag_commands = bag.add_subparsers(dest="bag_command", metavar="SUBCOMMAND", required=True)
     s = bag_commands.add_parser(
         "salvage",
@@ -46,19 +47,33 @@ def add_parser(subparsers) -> None:
     s.add_argument("broken", metavar="BROKEN", help="broken bag directory or .mcap file")
     s.add_argument("outdir", metavar="OUTDIR", help="new bag directory to create")
     s.set_defaults(func=run_salvage)
+    c = bag_commands.add_parser(
+        "check",
+        help="integrity of a bag per chunk (exit 0 intact, 1 damaged, 2 not a bag)",
+        description="Reads every record of the bag's MCAP file(s): per chunk its offset, "
+        "message count, log-time range and CRC; the data-section and summary CRCs, the "
+        "footer; and metadata.yaml against the MCAP file(s). Exit code 0 if intact, 1 if "
+        "damaged (then `vines bag salvage` recovers the intact chunks), 2 for a path that is "
+        "no bag.",
+    )
+    c.add_argument("bag", metavar="BAG", help="bag directory (with metadata.yaml) or .mcap file")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    c.set_defaults(func=run_check)
 
 
 def run_backbone(args: argparse.Namespace) -> int:
+    from vines_cli.common import writable_output_path
     from vines_decay_analyzer.extraction import extract_backbone
-    from vines_ros.bagio import read_run
+    from vines_ros.bag import read_run
 
+    plot_dir = writable_output_path(args.plot, "--plot") if args.plot is not None else None
     data = read_run(args.bag).decay_data()
     report = extract_backbone(data, args.method)
     written = []
-    if args.plot:
+    if plot_dir is not None:
         from vines_decay_analyzer.backbone_plots import write_plots
 
-        written = write_plots(report, data, args.plot)
+        written = write_plots(report, data, plot_dir)
     result = report.to_json()
     if args.json:
         json.dump({**result, "bag": str(args.bag)}, sys.stdout, indent=2, allow_nan=False)
@@ -123,3 +138,15 @@ def run_salvage(args: argparse.Namespace) -> int:
 
     print(salvage_bag(args.broken, args.outdir).summary())
     return 0
+
+
+def run_check(args: argparse.Namespace) -> int:
+    from vines_ros.bagcheck import check_bag, check_json, format_check
+
+    check = check_bag(args.bag)
+    if args.json:
+        json.dump(check_json(check), sys.stdout, indent=2)
+        print()
+    else:
+        print(format_check(check))
+    return 0 if check.intact else 1

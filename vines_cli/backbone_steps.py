@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
-from vines_cli.common import add_scene_arguments, scene_from_args
-from vines_msgs_py.checks import json_safe
+from vines_cli.common import add_scene_arguments, scene_from_args, writable_output_path
+from vines_msgs_py.checks import bounded_number, json_safe
+from vines_msgs_py.params import G_MAX
 
 COLUMNS = (
     ("G", "{:6.3f}"),
@@ -40,7 +40,7 @@ def add_parser(subparsers) -> None:
         nargs="+",
         default=list(DEFAULT_G),
         metavar="G",
-        help=f"forcing levels (default: {' '.join(map(str, DEFAULT_G))})",
+        help=f"forcing levels in (0, {G_MAX:g}] (default: {' '.join(map(str, DEFAULT_G))})",
     )
     parser.add_argument(
         "--phase-reference",
@@ -65,8 +65,9 @@ def run(args: argparse.Namespace) -> int:
     from vines_experiment.backbone_steps import stepped_backbone
     from vines_pll_node.config import PLLConfig, PLLConfigError, replace
 
-    if any(not math.isfinite(G) or G <= 0.0 for G in args.G):
-        raise PLLConfigError(f"--G values must be finite and > 0, got {args.G}")
+    for G in args.G:
+        bounded_number("--G values", G, PLLConfigError, 0.0, exclusive=True, maximum=G_MAX)
+    plot_dir = writable_output_path(args.plot, "--plot") if args.plot is not None else None
     scene = scene_from_args(args)
     rig = scene.rig
     config = replace(scene.pll or PLLConfig(), settle_tolerance=args.settle_tolerance)
@@ -75,9 +76,7 @@ def run(args: argparse.Namespace) -> int:
     )
     results = {ref: stepped_backbone(rig, args.G, config, ref) for ref in references}
     if args.json:
-        payload = {
-            ref: [json_safe(p.as_dict()) for p in points] for ref, points in results.items()
-        }
+        payload = {ref: [json_safe(p.as_dict()) for p in points] for ref, points in results.items()}
         print(json.dumps(payload, indent=2, allow_nan=False))
     else:
         for ref, points in results.items():
@@ -87,8 +86,8 @@ def run(args: argparse.Namespace) -> int:
                 values = point.as_dict()
                 cells = [fmt.format(values[name]) for name, fmt in COLUMNS]
                 print("  ".join(cells) + (f"  ({point.reason})" if point.reason else ""))
-    if args.plot:
-        path = plot_points(results, rig, args.plot)
+    if plot_dir is not None:
+        path = plot_points(results, rig, str(plot_dir))
         print(f"wrote {path}")
     return 0
 

@@ -1,13 +1,22 @@
-"""The one configuration channel of every command that needs a rig: a scene (file, ROS params
-file or shipped name) and ``--set key=value`` overrides."""
+"""What every command shares: the one configuration channel of the commands that need a rig
+(a scene: file, ROS params file or shipped name; and ``--set key=value`` overrides), and the
+checks of the output paths they write."""
 
 from __future__ import annotations
 
 import argparse
+import os
+from pathlib import Path
 
 from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
+from vines_msgs_py.checks import shown
+from vines_msgs_py.errors import VinesError
 
 SCENE_HELP = "scene file, ROS params file or shipped scene name (default: {})"
+
+
+class OutputPathError(VinesError, ValueError):
+    """An output path is empty, or cannot be created or written."""
 
 
 def add_scene_arguments(parser: argparse.ArgumentParser, positional: bool = False) -> None:
@@ -31,3 +40,33 @@ def add_scene_arguments(parser: argparse.ArgumentParser, positional: bool = Fals
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
     return load_scene(args.scene, args.set)
+
+
+def writable_output_path(path: str | os.PathLike[str], what: str, *, file: bool = False) -> Path:
+    """``path`` checked for writing before any work is done: a directory (created with its
+    parents), or with ``file`` a file whose directory is created and that is not itself a
+    directory. An empty path, a NUL byte, a path that cannot be created (``/proc/x``) or
+    written is an :class:`OutputPathError` naming ``what`` (e.g. "--plot"), one line."""
+    text = os.fspath(path)
+    if not text:
+        raise OutputPathError(f"{what}: the path is empty")
+    if "\x00" in text:
+        raise OutputPathError(f"{what} {shown(text)}: the path holds a NUL byte")
+    target = Path(text)
+    directory = target.parent if file else target
+    if directory.exists() and not directory.is_dir():
+        raise OutputPathError(f"{what} {text}: {directory} exists and is not a directory")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise OutputPathError(
+            f"{what} {text}: cannot create directory {directory}: {reason}"
+        ) from None
+    if file and target.is_dir():
+        raise OutputPathError(f"{what} {text}: is a directory")
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise OutputPathError(f"{what} {text}: directory {directory} is not writable")
+    if file and target.exists() and not os.access(target, os.W_OK):
+        raise OutputPathError(f"{what} {text}: the file is not writable")
+    return target

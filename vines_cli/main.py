@@ -3,6 +3,12 @@
 Each entry names a module with ``add_parser(subparsers)``; the parser it adds sets
 ``func(args) -> int``. Modules keep heavy imports (rclpy, matplotlib) inside ``func`` so
 that ``vines --help`` and the headless commands start fast.
+
+Bad input is one line on stderr and exit code 2, whatever its source: a
+:class:`~vines_msgs_py.errors.VinesError`, an unusable argument (argparse's usage text is left
+out: ``--help`` shows it), or an operating-system error on a path the user gave (an output
+file that is a directory). The line is the message with its whitespace collapsed and cut at
+``MAX_MESSAGE_CHARS``. Anything else is a bug and keeps its traceback.
 """
 
 from __future__ import annotations
@@ -11,8 +17,12 @@ import argparse
 import importlib
 import sys
 import warnings
+from typing import NoReturn
 
 from vines_msgs_py.errors import VinesError
+
+MAX_MESSAGE_CHARS = 2000
+"""Longest error line printed (messages quote user input)."""
 
 SUBCOMMAND_MODULES = (
     "vines_cli.theory",  # theory, design
@@ -23,8 +33,22 @@ SUBCOMMAND_MODULES = (
 )
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (subcommand parsers inherit the class)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {one_line(message)} (see {self.prog} --help)\n")
+
+
+def one_line(text: str) -> str:
+    """``text`` with every run of whitespace (newlines included) one space, cut to
+    MAX_MESSAGE_CHARS."""
+    text = " ".join(text.split())
+    return text if len(text) <= MAX_MESSAGE_CHARS else text[: MAX_MESSAGE_CHARS - 3] + "..."
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="vines",
         description="Virtual LO-VI NES rig: theory, design, simulation, ROS 2 runs, analysis.",
     )
@@ -35,24 +59,32 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _format_warning(message, category, filename, lineno, line=None) -> str:
-    return f"vines: warning: {message}\n"
+    return f"vines: warning: {one_line(str(message))}\n"
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``vines`` command; its exit code (2: bad input, 1: a run that failed; one line
+    on stderr either way)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or an argument error (2, one line printed)
+        return exc.code if isinstance(exc.code, int) else 2
     previous_format = warnings.formatwarning
     warnings.formatwarning = _format_warning  # one "vines: warning: ..." line, restored below
     try:
         return int(args.func(args) or 0)
     except VinesError as exc:
-        print(f"vines {args.command}: error: {exc}", file=sys.stderr)
+        print(f"vines {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
+        return exc.exit_code
+    except BrokenPipeError:
+        return 0
+    except OSError as exc:  # a path the user gave cannot be written or read
+        print(f"vines {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"vines {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
     finally:
         warnings.formatwarning = previous_format
 

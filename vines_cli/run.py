@@ -11,7 +11,8 @@ from pathlib import Path
 
 from vines_cli.common import add_scene_arguments
 from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
-from vines_ros.domain import reserve_domain_id
+from vines_msgs_py.checks import bounded_number, finite_or_none
+from vines_ros.domain import parse_domain_id, reserve_domain, reserve_domain_id
 from vines_ros.launcher import (
     RunError,
     RunPlan,
@@ -56,8 +57,9 @@ def add_parser(subparsers) -> None:
         help="wall-clock limit of the whole run (default 600)",
     )  # fmt: skip
     parser.add_argument(
-        "--domain-id", type=int, metavar="N",
-        help="ROS domain id (default: $ROS_DOMAIN_ID, else a random free one in 1-101)",
+        "--domain-id", metavar="N",
+        help="ROS domain id 0-232 (default: $ROS_DOMAIN_ID, else a random free one in 1-101); "
+        "refused while another vines run on this machine uses it",
     )  # fmt: skip
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.set_defaults(func=run_command)
@@ -69,10 +71,13 @@ def plan_for_scene(scene: Scene, args) -> RunPlan:
         nodes.append("pll")
     if args.record:
         nodes.append("analyzer")
+    if args.record is not None and not args.record.strip():
+        raise RunError("--record needs a directory path, got an empty one")
     if args.record and Path(args.record).exists():
         raise RunError(f"--record {args.record}: exists already (the bag directory must be new)")
-    if not (math.isfinite(args.real_time_factor) and args.real_time_factor > 0.0):
-        raise RunError(f"--real-time-factor must be > 0, got {args.real_time_factor}")
+    bounded_number("--real-time-factor", args.real_time_factor, RunError, exclusive=True)
+    if args.watchdog_timeout is not None:
+        bounded_number("--watchdog-timeout", args.watchdog_timeout, RunError, unit="s")
     return RunPlan(
         scene=scene,
         mode=args.mode,
@@ -105,6 +110,9 @@ def print_summary(summary: dict, stream=sys.stdout) -> None:
     if summary["watchdog"]:
         watchdog = summary["watchdog"]
         print(f"watchdog: excitation off at t = {seconds(watchdog['switch_off'])}", file=stream)
+    for node, counts in summary["rejected"].items():
+        listed = ", ".join(f"{n} on {topic}" for topic, n in sorted(counts.items()))
+        print(f"{node}: ignored foreign or malformed messages: {listed}", file=stream)
     if summary["late_ticks"]:
         late = summary["late_ticks"]
         print(
@@ -147,18 +155,35 @@ def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
     print(format_report(backbone), file=stream)
 
 
+def reserve_run_domain(option: str | None):
+    """The run's domain: ``--domain-id``, else ``$ROS_DOMAIN_ID``, else a random free one;
+    reserved machine-wide (an id another vines run holds is refused)."""
+    if option is not None:
+        return reserve_domain(parse_domain_id(option, "--domain-id"))
+    variable = os.environ.get("ROS_DOMAIN_ID", "")
+    if variable.strip():
+        return reserve_domain(parse_domain_id(variable, "$ROS_DOMAIN_ID"))
+    return reserve_domain_id()
+
+
+def json_ready(value):
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_ready(v) for v in value]
+    return finite_or_none(value)
+
+
 def run_command(args) -> int:
     scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
-    domain_id = args.domain_id or int(os.environ.get("ROS_DOMAIN_ID") or 0) or None
-    if domain_id is not None and not 0 < domain_id <= 232:
-        raise RunError(f"the ROS domain id must lie in 1-232, got {domain_id}")
-    reservation = None
-    if domain_id is None:  # a random id no other vines run on this machine holds
-        reservation = reserve_domain_id()
-        domain_id = reservation.domain_id
+    plan = plan_for_scene(scene, args)
+    bounded_number("--timeout", args.timeout, RunError, exclusive=True, unit="s")
+    reservation = reserve_run_domain(args.domain_id)
+    domain_id = reservation.domain_id
+    print(f"vines run: ROS domain {domain_id}, run id {plan.run_id}", file=sys.stderr)
     progress = RunStatusLine()
     try:
-        plan = plan_for_scene(scene, args)
         if args.processes:
             result = run_processes(
                 plan, timeout=args.timeout, progress=progress, domain_id=domain_id
@@ -173,11 +198,10 @@ def run_command(args) -> int:
             )
     finally:
         progress.close()
-        if reservation is not None:
-            reservation.release()
+        reservation.release()
     summary = result.summary()
     if args.json:
-        print(json.dumps(summary, allow_nan=True))
+        print(json.dumps(json_ready(summary), allow_nan=False))
     else:
         print_summary(summary)
-    return 0
+    return 0 if result.stop_signal is None else 128 + result.stop_signal

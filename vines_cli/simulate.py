@@ -19,6 +19,9 @@ def add_parser(subparsers) -> None:
     )
     add_scene_arguments(parser, positional=True)
     parser.add_argument("--out", metavar="DIR", help="output directory (default: out/<scene>)")
+    parser.add_argument(
+        "--force", action="store_true", help="replace earlier outputs in the output directory"
+    )
     parser.add_argument("--list", action="store_true", help="list the shipped scenes and exit")
     parser.set_defaults(func=simulate_command)
 
@@ -26,6 +29,7 @@ def add_parser(subparsers) -> None:
 def simulate_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from vines_cli.common import writable_output_path
     from vines_experiment.headless import run_scene, terminal_progress
     from vines_experiment.scene import load_scene, shipped_scenes
 
@@ -36,8 +40,10 @@ def simulate_command(args: argparse.Namespace) -> int:
             print(f"{name:<{width}}  {description}")
         return 0
     scene = load_scene(args.scene, args.set)
-    out_dir = Path(args.out) if args.out else Path("out") / scene.name
-    summary = run_scene(scene, out_dir, terminal_progress(sys.stderr))
+    out_dir = writable_output_path(
+        Path("out") / scene.name if args.out is None else args.out, "--out"
+    )
+    summary = run_scene(scene, out_dir, terminal_progress(sys.stderr), force=args.force)
     counts = summary.get("counts", {})
     rtf = summary.get("real_time_factor")
     print(

@@ -10,8 +10,9 @@ import unicodedata
 from typing import Any
 
 import vines_theory as theory
-from vines_cli.common import add_scene_arguments, scene_from_args
-from vines_msgs_py.params import RigParameters
+from vines_cli.common import add_scene_arguments, scene_from_args, writable_output_path
+from vines_msgs_py.checks import bounded_number, json_safe
+from vines_msgs_py.params import G_MAX, SIGMA_MAX, RigParameters
 from vines_theory.design import DesignResult, design_nes
 
 Row = tuple[str, str, float, str, str]  # label, symbol, value, unit, equation
@@ -25,9 +26,15 @@ def add_parser(subparsers) -> None:
         description="Closed-form results of Secs. 3, 4 and 6 of the paper (corrected per ERRATA).",
     )
     add_scene_arguments(p)
-    p.add_argument("--G", type=float, help="normalized forcing level G: resonance on both branches")
     p.add_argument(
-        "--sigma", type=float, help="detuning sigma: k4, G_min and (with --G) equilibria"
+        "--G",
+        type=float,
+        help=f"normalized forcing level G in (0, {G_MAX:g}]: resonance on both branches",
+    )
+    p.add_argument(
+        "--sigma",
+        type=float,
+        help=f"detuning sigma, |sigma| <= {SIGMA_MAX:g}: k4, G_min and (with --G) equilibria",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="DIR", help="write PNG figures (Figs. 4, 5, 7 and xi(R))")
@@ -211,19 +218,28 @@ def _warn(notes: list[str]) -> None:
         print(f"vines: warning: {note}", file=sys.stderr)
 
 
+def check_G(G: float, what: str = "--G") -> float:
+    """A forcing level in (0, G_MAX] (vines_msgs_py.params: why), else a TheoryError."""
+    return bounded_number(what, G, theory.TheoryError, 0.0, exclusive=True, maximum=G_MAX)
+
+
 def run_theory(args: argparse.Namespace) -> int:
     rig = scene_from_args(args).rig
-    if args.G is not None and not (math.isfinite(args.G) and args.G > 0.0):
-        raise theory.TheoryError(f"--G must be a finite number > 0, got {args.G}")
-    if args.sigma is not None and not math.isfinite(args.sigma):
-        raise theory.TheoryError(f"--sigma must be finite, got {args.sigma}")
+    if args.G is not None:
+        check_G(args.G)
+    if args.sigma is not None:
+        bounded_number("--sigma", args.sigma, theory.TheoryError, -SIGMA_MAX, maximum=SIGMA_MAX)
+    plot_dir = writable_output_path(args.plot, "--plot") if args.plot is not None else None
     report = theory_report(rig, args.G, args.sigma)
     _warn(report["warnings"])
-    if args.plot:
+    if plot_dir is not None:
         from vines_theory.plots import write_plots
 
-        report["plots"] = [str(p) for p in write_plots(rig, args.plot, G=args.G, sigma=args.sigma)]
-    print(json.dumps(report, indent=2, allow_nan=False) if args.json else format_theory(report))
+        report["plots"] = [str(p) for p in write_plots(rig, plot_dir, G=args.G, sigma=args.sigma)]
+    if args.json:
+        print(json.dumps(json_safe(report), indent=2, allow_nan=False))
+    else:
+        print(format_theory(report))
     return 0
 
 
@@ -263,7 +279,7 @@ def run_design(args: argparse.Namespace) -> int:
     result = design_nes(args.q1_max, args.q1_min, args.damping, (lo.M, lo.c, lo.k), R=args.R)
     _warn(result.warnings)
     if args.json:
-        print(json.dumps(result.as_dict(), indent=2, allow_nan=False))
+        print(json.dumps(json_safe(result.as_dict()), indent=2, allow_nan=False))
     else:
         print(format_design(result, args.q1_max, args.q1_min))
     return 0

@@ -17,6 +17,7 @@ import vines_theory as theory
 from vines_experiment.closed_loop import PLLController, closed_loop_step, pll_scene
 from vines_experiment.plant_driver import PlantDriver
 from vines_experiment.regime import impact_regime
+from vines_msgs_py.events import PlantEvent
 from vines_msgs_py.params import FIG9_NORMALIZED_STATE, RigParameters
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, replace
@@ -88,7 +89,7 @@ def stepped_backbone(
         t_step = pll.control_time(n)
         pll.retarget(G, t_step)
         start = len(pll.events)
-        impacts = []
+        impacts: list[PlantEvent] = []
         while pll.phase not in ("settled", "cannot_lock"):
             step = closed_loop_step(driver, controller, n, with_samples=False)
             impacts.extend(e for e in step.interval.events if e.type == "impact")
@@ -96,6 +97,7 @@ def stepped_backbone(
         events = {e.type: e for e in pll.events[start:]}
         point = _point(rig, G, phase_reference, pll, events, t_step)
         if point.status == "settled":
+            assert pll.settled is not None  # a settle event sets it
             period = 2.0 * math.pi / (rig.omega0 * point.Omega_c)
             window = config.settle_periods * period
             regime = impact_regime(impacts, pll.settled.t - window, pll.settled.t, period)

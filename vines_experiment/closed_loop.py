@@ -7,6 +7,10 @@ samples in (t_{n-1}, t_n], hand the state at t_n to the controller, apply its co
 the end rule. After release (or cannot lock) the excitation is off from the zero crossing of
 e on; a released run continues in free decay for ``end.decay_duration`` or until the NES is
 inactive. ``duration`` bounds the whole run.
+
+:func:`run_scene_loop` hands each step to a :class:`StepSink`: by default :class:`KeepAll`,
+which keeps the whole run in the :class:`ClosedLoopResult` (for library use and tests); the
+headless runner passes one that streams to files, so that memory does not grow with the run.
 """
 
 from __future__ import annotations
@@ -14,8 +18,9 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
+from vines_experiment import limits
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.plant_driver import Interval, PlantDriver
 from vines_experiment.scene import ExcitationSettings, OutputSettings, Scene, SceneError
@@ -82,10 +87,39 @@ def closed_loop_step(
     return Step(interval, command, driver.end_reason(t_n))
 
 
+class StepSink(Protocol):
+    """Receives a closed-loop run step by step."""
+
+    def record(self, step: Step, pll_events: list[PLLEvent], row: tuple | None) -> None:
+        """Step ``step`` happened: its interval's samples and plant events (in time order),
+        the PLL events it caused, and the PLL's row (PLL_COLUMNS) while the PLL drives."""
+
+
+@dataclass
+class KeepAll:
+    """The default sink: keeps every sample block, plant event and PLL row of the run."""
+
+    parts: list[Samples] = field(default_factory=list)
+    plant_events: list[PlantEvent] = field(default_factory=list)
+    rows: list[tuple] = field(default_factory=list)
+
+    def record(self, step: Step, pll_events: list[PLLEvent], row: tuple | None) -> None:
+        if step.interval.samples is not None:
+            self.parts.append(step.interval.samples)
+        self.plant_events.extend(step.interval.events)
+        if row is not None:
+            self.rows.append(row)
+
+
 @dataclass
 class ClosedLoopResult:
-    """Everything a closed-loop run produced; ``stop_reason`` is "duration" (the scene's
-    bound), "decay_duration", "inactive" (NES inactive after release) or "cannot_lock"."""
+    """What a closed-loop run produced; ``stop_reason`` is "duration" (the scene's
+    bound), "decay_duration", "inactive" (NES inactive after release) or "cannot_lock".
+
+    ``samples``, ``plant_events`` and ``pll_rows`` hold the whole run when it was kept
+    (:class:`KeepAll`, the default) and are empty when a streaming sink received it.
+    The PLL's own events (``pll_events``) are always there: a few per run.
+    """
 
     samples: Samples
     plant_events: list[PlantEvent]
@@ -114,31 +148,36 @@ class ClosedLoopResult:
         return next((e for e in self.pll.events if e.type == kind), None)
 
 
-def run_scene_loop(scene: Scene, progress: ProgressCallback | None = None) -> ClosedLoopResult:
+def run_scene_loop(
+    scene: Scene, progress: ProgressCallback | None = None, sink: StepSink | None = None
+) -> ClosedLoopResult:
     """Run a PLL-mode scene headless: :func:`closed_loop_step` until the end rule says so.
 
-    ``progress(t_done, t_total)`` is called about every 1 % of the scene's duration.
+    Each step goes to ``sink`` (default: a :class:`KeepAll` whose contents the result
+    carries). ``progress(t_done, t_total)`` is called about every 1 % of the scene's duration.
+    The run's caps (``vines_experiment.limits``) are checked before it starts.
     """
     wall_start = time.perf_counter()
     controller = PLLController(scene)
     pll = controller.pll
+    limits.check_scene(scene)
     driver = PlantDriver(scene, controller.control_period)
-    parts: list[Samples] = []
-    events: list[PlantEvent] = []
-    rows: list[tuple] = []
+    kept = KeepAll()  # stays empty when another sink receives the run
+    receiver: StepSink = kept if sink is None else sink
     report_every = max(1, int(0.01 * scene.duration / pll.Tc))
-    n = steps = 0
+    n = steps = pll_events_seen = 0
     while True:
         driving = driver.control_time(n) < driver.release_time
         step = closed_loop_step(driver, controller, n)
-        assert step.interval.samples is not None
-        parts.append(step.interval.samples)
-        events.extend(step.interval.events)
+        new_pll_events = []
+        if len(pll.events) > pll_events_seen:
+            new_pll_events = pll.events[pll_events_seen:]
+            pll_events_seen = len(pll.events)
         if step.command is None:
+            receiver.record(step, new_pll_events, None)
             break
         steps = n + 1
-        if driving:
-            rows.append(_row(pll))
+        receiver.record(step, new_pll_events, _row(pll) if driving else None)
         if progress is not None and n % report_every == 0:
             progress(driver.control_time(n) - scene.t0, scene.duration)
         if step.end_reason:
@@ -147,12 +186,12 @@ def run_scene_loop(scene: Scene, progress: ProgressCallback | None = None) -> Cl
     if progress is not None:
         progress(scene.duration, scene.duration)
     return ClosedLoopResult(
-        samples=Samples.concatenate(parts),
-        plant_events=events,
+        samples=Samples.concatenate(kept.parts),
+        plant_events=kept.plant_events,
         pll=pll,
         plant=driver.plant,
         energy_initial=driver.energy_initial,
-        pll_rows=rows,
+        pll_rows=kept.rows,
         stop_reason=driver.stop_reason,
         wall_time_s=time.perf_counter() - wall_start,
         control_steps=steps,

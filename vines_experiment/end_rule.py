@@ -12,6 +12,9 @@ from vines_msgs_py.params import RigParameters
 from vines_msgs_py.settings import setting
 from vines_msgs_py.state import PlantState
 
+MAX_PERIODS = 1_000_000
+"""Largest end.inactive_periods: a million linear periods is 31 hours at Table 1."""
+
 
 class EndSettingsError(VinesError, ValueError):
     """An ``end:`` setting is outside its range."""
@@ -25,13 +28,17 @@ class EndSettings:
     inactive_amplitude: float = setting(
         0.1, "The decay ends when sqrt(v^2 + v'^2) of (93) is below this (v in units of b) ..."
     )
-    inactive_periods: int = setting(10, "... and no impact came for this many linear periods.")
+    inactive_periods: int = setting(
+        10, "... and no impact came for this many linear periods (at most 1e6)."
+    )
 
     def __post_init__(self) -> None:
         for name in ("decay_duration", "inactive_amplitude"):
             value = bounded_number(f"end.{name}", getattr(self, name), EndSettingsError)
             object.__setattr__(self, name, value)
-        periods = whole_number("end.inactive_periods", self.inactive_periods, EndSettingsError)
+        periods = whole_number(
+            "end.inactive_periods", self.inactive_periods, EndSettingsError, maximum=MAX_PERIODS
+        )
         object.__setattr__(self, "inactive_periods", periods)
 
 

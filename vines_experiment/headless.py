@@ -1,39 +1,77 @@
-"""Headless scene runs (`vines simulate`) and the writers of their output files.
+"""Headless scene runs (``vines simulate``) and the writers of their output files.
 
-Output directory: ``impacts.csv``, ``events.csv``, ``samples.csv`` and ``summary.json``. Every
-float is written with 17 significant digits, which round-trips float64 exactly. The writers are
-public so that the closed loop (``vines_experiment.closed_loop``) produces the same
-files.
+Output directory: ``impacts.csv``, ``events.csv``, ``samples.csv``, ``summary.json`` (and
+``pll.csv`` in PLL mode). Every float is written with 17 significant digits, which round-trips
+float64 exactly.
+
+A run streams its samples and events to the files as it advances (:class:`RunWriter`) and
+keeps only running counters for the summary, so its memory does not grow with the scene's
+duration; the caps of ``vines_experiment.limits`` bound the rest. The files are written under
+temporary names (``<name>.partial``) and renamed to their names only when the run succeeded,
+``summary.json`` last: a directory with a ``summary.json`` holds one complete run. A
+directory that holds earlier outputs is refused unless ``force`` (then they are removed
+before the run starts, so that a failed run leaves none of them behind).
 """
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Iterable
 from pathlib import Path
+from types import TracebackType
+from typing import TextIO
 
 import numpy as np
 
+from vines_experiment import limits
 from vines_experiment.closed_loop import (
     PLL_COLUMNS,
     ClosedLoopResult,
     ProgressCallback,
+    Step,
     run_scene_loop,
 )
+from vines_experiment.plant_driver import events_capped, new_plant
 from vines_experiment.regime import impact_regime
-from vines_experiment.sampling import sample_times
+from vines_experiment.sampling import SampleGrid, sample_times
 from vines_experiment.scene import Scene
 from vines_msgs_py.checks import json_safe
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.events import PlantEvent
+from vines_msgs_py.events import (
+    ExcitationEvent,
+    ImpactEvent,
+    PlantEvent,
+    PLLEvent,
+    SeparationEvent,
+    StickEvent,
+)
 from vines_msgs_py.params import RigParameters
 from vines_msgs_py.state import PlantState, Samples
+from vines_pll_node.pll import OMEGA_RANGE
 from vines_rig_sim.plant import ImpactPlant
+
+__all__ = [
+    "OUTPUT_FILES",
+    "RunWriter",
+    "SimulateError",
+    "output_directory",
+    "run_pll_scene",
+    "run_scene",
+    "sample_times",
+    "terminal_progress",
+    "write_events_csv",
+    "write_impacts_csv",
+    "write_pll_csv",
+    "write_samples_csv",
+    "write_summary",
+]
 
 SAMPLE_COLUMNS = ("t", "q1", "q1_dot", "q2", "q2_dot", "v", "w", "v_prime", "w_prime", "e")
 IMPACT_COLUMNS = ("t", "wall", "rel_vel_before", "rel_vel_after", "q1", "q1_dot", "q2", "q2_dot")
@@ -47,9 +85,19 @@ EVENT_COLUMNS = (
     "phase",
     "omega",
 )
+EVENT_KINDS = ("impact", "stick", "separation", "excitation")
+"""The plant's event types, in the order summary.json counts them."""
+OUTPUT_FILES = ("samples.csv", "impacts.csv", "events.csv", "pll.csv", "summary.json")
+"""Every file a headless run writes (pll.csv in PLL mode only)."""
+PARTIAL_SUFFIX = ".partial"
 FLOAT_FORMAT = "%.17g"
+SAMPLE_LINE = ",".join([FLOAT_FORMAT] * len(SAMPLE_COLUMNS)) + "\n"
 CHUNKS = 100
-"""A run advances in this many chunks, so that progress can be shown."""
+"""An open-loop run advances in at least this many chunks, so that progress can be shown
+(more when a chunk would be longer than ``limits.CHUNK_SPAN_S`` or hold more than half of
+``limits.MAX_SAMPLES_PER_CHUNK`` samples)."""
+SAMPLE_BLOCK = 1024
+"""Samples formatted at a time (and buffered at most, from the closed loop's short steps)."""
 
 
 class SimulateError(VinesError, RuntimeError):
@@ -60,48 +108,77 @@ def _float(value: float) -> str:
     return FLOAT_FORMAT % value
 
 
-# --- writers ---
+# --- the lines of the files ---
+def sample_lines(rig: RigParameters, samples: Samples) -> Iterable[str]:
+    """samples.csv rows: SI state, normalized v, w, v', w' (Eqs. 4-6, d/dtau), base
+    displacement e; in blocks of at most SAMPLE_BLOCK rows."""
+    for start in range(0, len(samples), SAMPLE_BLOCK):
+        part = slice(start, start + SAMPLE_BLOCK)
+        q1, q1_dot, q2, q2_dot = (samples.q1[part], samples.q1_dot[part], samples.q2[part],
+                                  samples.q2_dot[part])  # fmt: skip
+        v, w, v_prime, w_prime = rig.to_normalized_state(q1, q1_dot, q2, q2_dot)
+        table = np.column_stack(
+            (samples.t[part], q1, q1_dot, q2, q2_dot, v, w, v_prime, w_prime, samples.e[part])
+        )
+        yield "".join([SAMPLE_LINE % tuple(row) for row in table.tolist()])
+
+
+def impact_line(e: ImpactEvent) -> str:
+    """impacts.csv row: time, wall, relative velocity before/after, the state after."""
+    s = e.state
+    values = (e.t, e.rel_vel_before, e.rel_vel_after, s.q1, s.q1_dot, s.q2, s.q2_dot)
+    numbers = [_float(x) for x in values]
+    return ",".join([numbers[0], str(e.wall), *numbers[1:]]) + "\n"
+
+
+def event_line(e: PlantEvent | PLLEvent) -> str:
+    """events.csv row of a plant or PLL event; columns that do not apply are empty."""
+    row = dict.fromkeys(EVENT_COLUMNS, "")
+    row["t"], row["type"] = _float(e.t), e.type
+    if isinstance(e, ImpactEvent | StickEvent | SeparationEvent):
+        row["wall"] = str(e.wall)
+    if isinstance(e, ImpactEvent):
+        row["rel_vel_before"] = _float(e.rel_vel_before)
+        row["rel_vel_after"] = _float(e.rel_vel_after)
+    if isinstance(e, ExcitationEvent):
+        seg = e.segment
+        row["amplitude"], row["phase"] = _float(seg.amplitude), _float(seg.phase)
+        row["omega"] = _float(seg.omega)
+    return ",".join(row[c] for c in EVENT_COLUMNS) + "\n"
+
+
+def pll_line(row: tuple) -> str:
+    """pll.csv row (PLL_COLUMNS): the loop state at one control step."""
+    *floats, count, status = row
+    return ",".join([*(FLOAT_FORMAT % x for x in floats), str(count), status]) + "\n"
+
+
+def _header(columns: tuple[str, ...]) -> str:
+    return ",".join(columns) + "\n"
+
+
+# --- whole-file writers (the same bytes as a run's streamed files) ---
 def write_samples_csv(path: str | Path, rig: RigParameters, samples: Samples) -> None:
     """samples.csv: SI state, normalized v, w, v', w' (Eqs. 4-6, d/dtau) and base displacement e."""
-    v, w, v_prime, w_prime = rig.to_normalized_state(
-        samples.q1, samples.q1_dot, samples.q2, samples.q2_dot
-    )
-    state = (samples.t, samples.q1, samples.q1_dot, samples.q2, samples.q2_dot)
-    table = np.column_stack((*state, v, w, v_prime, w_prime, samples.e))
-    np.savetxt(
-        path, table, fmt=FLOAT_FORMAT, delimiter=",", header=",".join(SAMPLE_COLUMNS), comments=""
-    )
+    with open(path, "w", encoding="utf-8") as stream:
+        stream.write(_header(SAMPLE_COLUMNS))
+        stream.writelines(sample_lines(rig, samples))
 
 
 def write_impacts_csv(path: str | Path, events: Iterable[PlantEvent]) -> None:
     """impacts.csv: time, wall, relative velocity before/after and the state after each impact."""
-    lines = [",".join(IMPACT_COLUMNS)]
-    for e in events:
-        if e.type == "impact":
-            s = e.state
-            values = (e.t, e.rel_vel_before, e.rel_vel_after, s.q1, s.q1_dot, s.q2, s.q2_dot)
-            numbers = [_float(x) for x in values]
-            lines.append(",".join([numbers[0], str(e.wall), *numbers[1:]]))
-    Path(path).write_text("\n".join(lines) + "\n")
+    lines = [impact_line(e) for e in events if isinstance(e, ImpactEvent)]
+    Path(path).write_text(_header(IMPACT_COLUMNS) + "".join(lines))
 
 
-def write_events_csv(path: str | Path, events: Iterable[PlantEvent]) -> None:
+def write_events_csv(path: str | Path, events: Iterable[PlantEvent | PLLEvent]) -> None:
     """events.csv: every plant event in time order; columns that do not apply are empty."""
-    lines = [",".join(EVENT_COLUMNS)]
-    for e in events:
-        row = dict.fromkeys(EVENT_COLUMNS, "")
-        row["t"], row["type"] = _float(e.t), e.type
-        if hasattr(e, "wall"):
-            row["wall"] = str(e.wall)
-        if e.type == "impact":
-            row["rel_vel_before"] = _float(e.rel_vel_before)
-            row["rel_vel_after"] = _float(e.rel_vel_after)
-        if e.type == "excitation":
-            seg = e.segment
-            row["amplitude"], row["phase"] = _float(seg.amplitude), _float(seg.phase)
-            row["omega"] = _float(seg.omega)
-        lines.append(",".join(row[c] for c in EVENT_COLUMNS))
-    Path(path).write_text("\n".join(lines) + "\n")
+    Path(path).write_text(_header(EVENT_COLUMNS) + "".join(event_line(e) for e in events))
+
+
+def write_pll_csv(path: str | Path, rows: list[tuple]) -> None:
+    """pll.csv: the loop state per control step (PLL_COLUMNS), floats round-trip."""
+    Path(path).write_text(_header(PLL_COLUMNS) + "".join(pll_line(row) for row in rows))
 
 
 def write_summary(path: str | Path, summary: dict) -> None:
@@ -109,6 +186,214 @@ def write_summary(path: str | Path, summary: dict) -> None:
     Path(path).write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
 
 
+# --- the output directory ---
+def output_directory(out_dir: str | Path, force: bool = False) -> Path:
+    """``out_dir``, created if needed. A SimulateError if that is impossible, or if it holds
+    earlier outputs (OUTPUT_FILES) and not ``force``; with ``force`` they are removed."""
+    out_dir = Path(out_dir)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        earlier = [name for name in OUTPUT_FILES if (out_dir / name).exists()]
+        if earlier and not force:
+            raise SimulateError(
+                f"{str(out_dir)!r} holds earlier outputs ({', '.join(earlier)}): choose another "
+                "output directory or replace them with --force (force=True)"
+            )
+        for name in earlier:
+            (out_dir / name).unlink()
+    except OSError as exc:
+        raise SimulateError(f"cannot use {str(out_dir)!r} as output directory: {exc}") from None
+    return out_dir
+
+
+class RunFiles:
+    """The output files of one run, open under temporary names until :meth:`commit`.
+
+    As a context manager: leaving it with an exception (or without a commit) closes and
+    removes the temporary files, so that nothing of a failed run is left.
+    """
+
+    def __init__(self, out_dir: Path, names: tuple[str, ...]) -> None:
+        self.out_dir = out_dir
+        self.names = names
+        self.streams: dict[str, TextIO] = {}
+        try:
+            for name in OUTPUT_FILES:  # partial files of an earlier run that was killed
+                self._partial(name).unlink(missing_ok=True)
+            for name in names:
+                path = self._partial(name)  # closed by commit or discard:
+                self.streams[name] = open(path, "w", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            self.discard()
+            raise SimulateError(f"cannot write into {str(out_dir)!r}: {exc}") from None
+
+    def _close(self) -> None:
+        for stream in self.streams.values():
+            stream.close()
+
+    def _partial(self, name: str) -> Path:
+        return self.out_dir / (name + PARTIAL_SUFFIX)
+
+    def __enter__(self) -> RunFiles:
+        return self
+
+    def __exit__(
+        self,
+        kind: type[BaseException] | None,
+        exc: BaseException | None,
+        traceback: TracebackType | None,
+    ) -> None:
+        self.discard()
+
+    def commit(self, summary: dict) -> None:
+        """Close the files, write summary.json, give every file its name (summary.json last)."""
+        try:
+            self._close()
+            write_summary(self._partial("summary.json"), summary)
+            for name in (*self.names, "summary.json"):
+                os.replace(self._partial(name), self.out_dir / name)
+        except OSError as exc:
+            raise SimulateError(f"cannot write into {str(self.out_dir)!r}: {exc}") from None
+        self.streams = {}
+
+    def discard(self) -> None:
+        """Close and remove the temporary files (nothing once committed)."""
+        self._close()
+        for name in (*self.streams, "summary.json"):
+            self._partial(name).unlink(missing_ok=True)
+        self.streams = {}
+
+
+# --- streaming a run into its files ---
+class RunWriter:
+    """Writes a run's samples and events to its files as they come, and counts them.
+
+    PLL events (given with :meth:`add_pll_events`, possibly ahead of the plant's time, e.g.
+    the release at the next zero crossing) join events.csv in time order, after the plant
+    events at the same time.
+    """
+
+    def __init__(self, rig: RigParameters, files: RunFiles) -> None:
+        self.rig = rig
+        self.samples_csv = files.streams["samples.csv"]
+        self.impacts_csv = files.streams["impacts.csv"]
+        self.events_csv = files.streams["events.csv"]
+        self.samples_csv.write(_header(SAMPLE_COLUMNS))
+        self.impacts_csv.write(_header(IMPACT_COLUMNS))
+        self.events_csv.write(_header(EVENT_COLUMNS))
+        self.counts = dict.fromkeys(EVENT_KINDS, 0)
+        self.sample_count = 0
+        self._buffered: list[Samples] = []
+        self._buffered_count = 0
+        self._pending: list[PLLEvent] = []  # PLL events not yet written, in time order
+
+    def add_samples(self, samples: Samples) -> None:
+        """Samples in time order (buffered up to SAMPLE_BLOCK of them)."""
+        count = len(samples)
+        if count == 0:
+            return
+        self.sample_count += count
+        self._buffered.append(samples)
+        self._buffered_count += count
+        if self._buffered_count >= SAMPLE_BLOCK:
+            self._flush_samples()
+
+    def _flush_samples(self) -> None:
+        if len(self._buffered) == 1:
+            self.samples_csv.writelines(sample_lines(self.rig, self._buffered[0]))
+        elif self._buffered:
+            block = Samples.concatenate(self._buffered)
+            self.samples_csv.writelines(sample_lines(self.rig, block))
+        self._buffered, self._buffered_count = [], 0
+
+    def add_plant_events(self, events: list[PlantEvent]) -> None:
+        """Plant events in time order."""
+        pending, counts = self._pending, self.counts
+        for e in events:
+            while pending and pending[0].t < e.t:
+                self.events_csv.write(event_line(pending.pop(0)))
+            counts[e.type] += 1
+            if isinstance(e, ImpactEvent):
+                self.impacts_csv.write(impact_line(e))
+            self.events_csv.write(event_line(e))
+
+    def add_pll_events(self, events: list[PLLEvent]) -> None:
+        """PLL events, written once no plant event can come before them."""
+        for e in events:
+            bisect.insort_right(self._pending, e, key=lambda p: p.t)
+
+    def close(self) -> None:
+        """Write what is buffered and the remaining PLL events."""
+        self._flush_samples()
+        for e in self._pending:
+            self.events_csv.write(event_line(e))
+        self._pending = []
+
+
+class SettleWindow:
+    """The impacts of the PLL's settle window (the summary's ``regime``) without keeping
+    the run's impacts: only those of the last ``horizon`` seconds, where ``horizon`` covers
+    settle_periods periods at the lowest frequency the loop can settle at."""
+
+    def __init__(self, rig: RigParameters, settle_periods: int) -> None:
+        self.rig, self.settle_periods = rig, settle_periods
+        slowest = 2.0 * math.pi / (rig.omega0 * OMEGA_RANGE[0])
+        self.horizon = (settle_periods + 1) * slowest
+        self._recent: deque[ImpactEvent] = deque()
+        self._settle: PLLEvent | None = None
+        self._window: list[PlantEvent] = []  # impacts up to the settle time, once settled
+
+    def add_plant_events(self, events: list[PlantEvent]) -> None:
+        recent = self._recent
+        for e in events:
+            if isinstance(e, ImpactEvent):
+                recent.append(e)
+                if self._settle is not None and e.t <= self._settle.t:
+                    self._window.append(e)
+        if recent:
+            oldest = recent[-1].t - self.horizon
+            while recent[0].t < oldest:
+                recent.popleft()
+
+    def add_pll_events(self, events: list[PLLEvent]) -> None:
+        for e in events:
+            if e.type == "settle":  # the settled point (its t and Omega_c) of this event
+                self._settle = e
+                self._window = [i for i in self._recent if i.t <= e.t]
+
+    def regime(self) -> str | None:
+        """impact_regime over the latest settle window (None if the PLL never settled)."""
+        if self._settle is None:
+            return None
+        t, period = self._settle.t, 2.0 * math.pi / (self.rig.omega0 * self._settle.Omega_c)
+        return impact_regime(self._window, t - self.settle_periods * period, t, period)
+
+
+class PLLRunWriter(RunWriter):
+    """A closed-loop run (a :class:`~vines_experiment.closed_loop.StepSink`): the plant's
+    files plus pll.csv, and the impacts of the settle window."""
+
+    def __init__(self, scene: Scene, files: RunFiles) -> None:
+        super().__init__(scene.rig, files)
+        assert scene.pll is not None  # run_pll_scene checks it
+        self.pll_csv = files.streams["pll.csv"]
+        self.pll_csv.write(_header(PLL_COLUMNS))
+        self.settle_window = SettleWindow(scene.rig, scene.pll.settle_periods)
+
+    def record(self, step: Step, pll_events: list[PLLEvent], row: tuple | None) -> None:
+        interval = step.interval
+        if interval.samples is not None:
+            self.add_samples(interval.samples)
+        self.add_plant_events(interval.events)
+        self.settle_window.add_plant_events(interval.events)
+        if pll_events:
+            self.add_pll_events(pll_events)
+            self.settle_window.add_pll_events(pll_events)
+        if row is not None:
+            self.pll_csv.write(pll_line(row))
+
+
+# --- summaries ---
 def state_summary(rig: RigParameters, t: float, state: PlantState) -> dict:
     """The state at t in SI and normalized form, for summary.json."""
     v, w, v_prime, w_prime = rig.to_normalized_state(state.q1, state.q1_dot, state.q2, state.q2_dot)
@@ -128,7 +413,7 @@ def state_summary(rig: RigParameters, t: float, state: PlantState) -> dict:
 def event_counts(events: Iterable[PlantEvent]) -> dict[str, int]:
     """Number of plant events of each type."""
     counts = Counter(e.type for e in events)
-    return {kind: counts.get(kind, 0) for kind in ("impact", "stick", "separation", "excitation")}
+    return {kind: counts.get(kind, 0) for kind in EVENT_KINDS}
 
 
 def run_summary(
@@ -157,49 +442,61 @@ def run_summary(
 
 
 # --- running ---
-def output_directory(out_dir: str | Path) -> Path:
-    """``out_dir``, created if needed (a SimulateError if that is impossible)."""
-    out_dir = Path(out_dir)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise SimulateError(f"cannot use {str(out_dir)!r} as output directory: {exc}") from None
-    return out_dir
+def run_scene(
+    scene: Scene,
+    out_dir: str | Path,
+    progress: ProgressCallback | None = None,
+    force: bool = False,
+) -> dict:
+    """Run ``scene`` headless, write the output files into ``out_dir``, return the summary.
 
-
-def run_scene(scene: Scene, out_dir: str | Path, progress: ProgressCallback | None = None) -> dict:
-    """Run ``scene`` headless, write the output files into ``out_dir``, return the summary."""
-    out_dir = output_directory(out_dir)
+    ``force``: replace earlier outputs in ``out_dir`` (else they are an error).
+    """
+    limits.check_scene(scene)
     if scene.excitation.mode == "pll":
-        return run_pll_scene(scene, out_dir, progress)
-    rig = scene.rig
-    plant = ImpactPlant(rig, scene.initial_state, t0=scene.t0)
-    energy_initial = plant.energy()
-    times = sample_times(scene.t0, scene.duration, scene.sample_rate)
-    t_end = scene.t0 + scene.duration
-    blocks: list[Samples] = []
-    events: list[PlantEvent] = []
-    started = time.perf_counter()
-    for segment in scene.excitation_segments():
-        plant.add_segment(segment)
-    done = 0
-    for chunk in range(1, CHUNKS + 1):
-        t_chunk = t_end if chunk == CHUNKS else scene.t0 + scene.duration * chunk / CHUNKS
-        stop = int(np.searchsorted(times, t_chunk, side="right"))
-        blocks.append(plant.advance_to(t_chunk, times[done:stop]))
-        events.extend(plant.pop_events())
-        done = stop
-        if progress is not None:
-            progress(t_chunk - scene.t0, scene.duration)
-    wall_time = time.perf_counter() - started
-    samples = Samples.concatenate(blocks)
-    write_samples_csv(out_dir / "samples.csv", rig, samples)
-    write_impacts_csv(out_dir / "impacts.csv", events)
-    write_events_csv(out_dir / "events.csv", events)
-    counts = {**event_counts(events), "samples": len(samples)}
-    summary = run_summary(scene, plant, energy_initial, counts, scene.duration, wall_time)
-    write_summary(out_dir / "summary.json", summary)
+        return run_pll_scene(scene, out_dir, progress, force)
+    out_dir = output_directory(out_dir, force)
+    with RunFiles(out_dir, ("samples.csv", "impacts.csv", "events.csv")) as files:
+        writer = RunWriter(scene.rig, files)
+        started = time.perf_counter()
+        plant = new_plant(scene)
+        energy_initial = plant.energy()
+        with events_capped():
+            for segment in scene.excitation_segments():
+                plant.add_segment(segment)
+            _advance_open_loop(scene, plant, writer, progress)
+        writer.close()
+        wall_time = time.perf_counter() - started
+        counts = {**writer.counts, "samples": writer.sample_count}
+        summary = run_summary(scene, plant, energy_initial, counts, scene.duration, wall_time)
+        files.commit(summary)
     return summary
+
+
+def open_loop_chunks(scene: Scene, sample_count: int) -> int:
+    """How many equal chunks an open-loop run of ``scene`` advances in (CHUNKS or more)."""
+    by_span = math.ceil(scene.duration / limits.CHUNK_SPAN_S)
+    by_samples = math.ceil(2 * sample_count / limits.MAX_SAMPLES_PER_CHUNK)
+    return max(CHUNKS, by_span, by_samples)
+
+
+def _advance_open_loop(
+    scene: Scene, plant: ImpactPlant, writer: RunWriter, progress: ProgressCallback | None
+) -> None:
+    """Advance ``plant`` to the scene's end chunk by chunk, streaming into ``writer``."""
+    grid = SampleGrid(scene.t0, scene.duration, scene.sample_rate)
+    t_end = scene.t0 + scene.duration
+    chunks = open_loop_chunks(scene, grid.count)
+    report_every = max(1, chunks // CHUNKS)
+    done = 0
+    for chunk in range(1, chunks + 1):
+        t_chunk = t_end if chunk == chunks else scene.t0 + scene.duration * chunk / chunks
+        stop = grid.index_after(t_chunk)
+        writer.add_samples(plant.advance_to(t_chunk, grid.times(done, stop)))
+        writer.add_plant_events(plant.pop_events())
+        done = stop
+        if progress is not None and (chunk % report_every == 0 or chunk == chunks):
+            progress(t_chunk - scene.t0, scene.duration)
 
 
 def terminal_progress(stream=None) -> ProgressCallback | None:
@@ -219,47 +516,45 @@ def terminal_progress(stream=None) -> ProgressCallback | None:
 
 # --- PLL scenes ---
 def run_pll_scene(
-    scene: Scene, out_dir: str | Path, progress: ProgressCallback | None = None
+    scene: Scene,
+    out_dir: str | Path,
+    progress: ProgressCallback | None = None,
+    force: bool = False,
 ) -> dict:
     """Run a PLL-mode scene: the plant runner's files plus pll.csv; return the summary.
 
     events.csv holds the plant's events and the PLL's (lock, lock_lost, settle, release,
     cannot_lock) in time order; summary.json adds a ``pll`` section with the settled state.
     """
-    out_dir = output_directory(out_dir)
-    rig, G = scene.rig, scene.excitation.G
-    result = run_scene_loop(scene, progress)
-    events = sorted([*result.plant_events, *result.pll_events], key=lambda e: e.t)
-    write_samples_csv(out_dir / "samples.csv", rig, result.samples)
-    write_impacts_csv(out_dir / "impacts.csv", result.plant_events)
-    write_events_csv(out_dir / "events.csv", events)
-    write_pll_csv(out_dir / "pll.csv", result.pll_rows)
-    counts = {
-        **event_counts(result.plant_events),
-        "samples": len(result.samples),
-        "control_steps": result.control_steps,
-    }
-    simulated = result.t_end - scene.t0
-    summary = run_summary(
-        scene, result.plant, result.energy_initial, counts, simulated, result.wall_time_s
-    )
-    summary["duration_limit"] = scene.duration
-    summary["pll"] = pll_summary(result, G)
-    write_summary(out_dir / "summary.json", summary)
+    if scene.pll is None:
+        raise SimulateError(f"scene {scene.source} has no PLL (excitation.mode is not pll)")
+    out_dir = output_directory(out_dir, force)
+    names = ("samples.csv", "impacts.csv", "events.csv", "pll.csv")
+    with RunFiles(out_dir, names) as files:
+        writer = PLLRunWriter(scene, files)
+        result = run_scene_loop(scene, progress, sink=writer)
+        writer.close()
+        counts = {
+            **writer.counts,
+            "samples": writer.sample_count,
+            "control_steps": result.control_steps,
+        }
+        simulated = result.t_end - scene.t0
+        summary = run_summary(
+            scene, result.plant, result.energy_initial, counts, simulated, result.wall_time_s
+        )
+        summary["duration_limit"] = scene.duration
+        summary["pll"] = pll_summary(result, scene.excitation.G, writer.settle_window.regime())
+        files.commit(summary)
     return summary
 
 
-def write_pll_csv(path: str | Path, rows: list[tuple]) -> None:
-    """pll.csv: the loop state per control step (PLL_COLUMNS), floats round-trip."""
-    lines = [",".join(PLL_COLUMNS)]
-    for *floats, count, status in rows:
-        cells = [FLOAT_FORMAT % x for x in floats]
-        lines.append(",".join([*cells, str(count), status]))
-    Path(path).write_text("\n".join(lines) + "\n")
+def pll_summary(result: ClosedLoopResult, G: float, settled_regime: str | None = None) -> dict:
+    """The summary.json ``pll`` section: outcome, settled point, lock/settle times, events.
 
-
-def pll_summary(result: ClosedLoopResult, G: float) -> dict:
-    """The summary.json ``pll`` section: outcome, settled point, lock/settle times, events."""
+    ``settled_regime``: the impact pattern of the settle window when the run's impacts were
+    not kept (a streamed run); else it is worked out from ``result.plant_events``.
+    """
     pll = result.pll
     rig = pll.rig
     period = 2.0 * math.pi / rig.omega0
@@ -279,8 +574,8 @@ def pll_summary(result: ClosedLoopResult, G: float) -> dict:
         point = pll.settled
         T = 2.0 * math.pi / (rig.omega0 * point.Omega_c)
         window = pll.config.settle_periods * T
-        section["settled"] = {
-            **dataclasses.asdict(point),
-            "regime": impact_regime(result.plant_events, point.t - window, point.t, T),
-        }
+        regime = settled_regime
+        if regime is None:
+            regime = impact_regime(result.plant_events, point.t - window, point.t, T)
+        section["settled"] = {**dataclasses.asdict(point), "regime": regime}
     return section

@@ -1,21 +1,26 @@
 """The plant side of the closed loop, as a pure driver: the plant core plus the decisions the
 plant node and the headless runner share (control grid, samples due, release bookkeeping,
-end of scene). A real rig's driver offers the same calls over its hardware."""
+end of scene). A real rig's driver offers the same calls over its hardware.
+
+The driver holds nothing that grows with the run: the sample grid is computed piece by piece
+and the plant's events are handed out per interval. Caps (``vines_experiment.limits``): the
+plant's events per run, and the samples of one control interval."""
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import NamedTuple
 
-import numpy as np
-
+from vines_experiment import limits
 from vines_experiment.end_rule import EndOfScene
-from vines_experiment.sampling import sample_times
+from vines_experiment.sampling import SampleGrid
 from vines_experiment.scene import Scene
 from vines_msgs_py.events import PlantEvent
 from vines_msgs_py.excitation import DRIVE_STATES, ExcitationCommand, ExcitationSegment
 from vines_msgs_py.state import PlantState, Samples
-from vines_rig_sim import ImpactPlant
+from vines_rig_sim import EventCapError, ImpactPlant
 
 
 class Interval(NamedTuple):
@@ -39,11 +44,13 @@ class PlantDriver:
         self.rig = scene.rig
         self.t0, self.t_limit = scene.t0, scene.t_limit
         self.control_period = control_period
-        self.plant = ImpactPlant(scene.rig, scene.initial_state, scene.t0)
-        for segment in scene.excitation_segments():
-            self.plant.add_segment(segment)
+        limits.check_samples_per_interval(scene.sample_rate, control_period, "control interval")
+        self.plant = new_plant(scene)
+        with events_capped():
+            for segment in scene.excitation_segments():
+                self.plant.add_segment(segment)
         self.energy_initial = self.plant.energy()
-        self.sample_times = sample_times(scene.t0, scene.duration, scene.sample_rate)
+        self.samples = SampleGrid(scene.t0, scene.duration, scene.sample_rate)
         self.next_sample = 0
         self.release_time = math.inf
         self.drive_state = DRIVE_STATES[0]
@@ -66,7 +73,7 @@ class PlantDriver:
     # --- advancing -------------------------------------------------------------------------
     def skip_samples_to(self, t: float) -> bool:
         """Mark the output samples up to ``t`` as handled; whether any were due."""
-        stop = int(np.searchsorted(self.sample_times, t, side="right"))
+        stop = self.samples.index_after(t)
         due = stop > self.next_sample
         self.next_sample = max(self.next_sample, stop)
         return due
@@ -75,10 +82,13 @@ class PlantDriver:
         """Advance the plant to ``t`` with the output samples due on the way (samples never
         change the integration: without them the trajectory is bit-identical)."""
         segment_before = self.plant.segment
-        stop = int(np.searchsorted(self.sample_times, t, side="right"))
-        times = self.sample_times[self.next_sample : stop] if with_samples else None
+        stop = self.samples.index_after(t)
+        times = self.samples.times(self.next_sample, stop) if with_samples else None
         self.next_sample = stop
-        samples = self.plant.advance_to(t, times)
+        try:
+            samples = self.plant.advance_to(t, times)
+        except EventCapError as exc:
+            raise limits.events_exceeded(exc.t) from None
         events = self.plant.pop_events()
         self.end_rule.observe(events)
         return Interval(samples if with_samples else None, events, segment_before)
@@ -95,7 +105,10 @@ class PlantDriver:
         """Queue a segment; a switch-off (amplitude 0 after a drive) marks the release time."""
         if segment.amplitude == 0.0 and self.plant.segment.amplitude != 0.0:
             self.release_time = min(self.release_time, segment.t_start)
-        self.plant.add_segment(segment)
+        try:
+            self.plant.add_segment(segment)
+        except EventCapError as exc:
+            raise limits.events_exceeded(exc.t) from None
 
     def apply(self, command: ExcitationCommand) -> list[PlantEvent]:
         """Apply a command answering the current control instant; the events it caused."""
@@ -138,3 +151,19 @@ class PlantDriver:
     def base_force(self, segment: ExcitationSegment, t: float, e: float) -> float:
         """k e + c e', the force the base applies to the primary (Eq. 1)."""
         return self.rig.k * e + self.rig.c * segment.rate(t)
+
+
+def new_plant(scene: Scene) -> ImpactPlant:
+    """The plant of ``scene`` at t0, capped at ``limits.MAX_EVENTS_PER_RUN`` events."""
+    return ImpactPlant(
+        scene.rig, scene.initial_state, scene.t0, max_events=limits.MAX_EVENTS_PER_RUN
+    )
+
+
+@contextmanager
+def events_capped() -> Iterator[None]:
+    """The plant's cap on events per run reported as the run's cap (limits.events_exceeded)."""
+    try:
+        yield
+    except EventCapError as exc:
+        raise limits.events_exceeded(exc.t) from None

@@ -25,13 +25,48 @@ def ticks_per_control(control_period: float, tick: float) -> int:
     return round(ratio)
 
 
+class LatenessHistogram:
+    """Tick lateness in bounded memory: geometric bins of 1 % width from 0.1 µs to 100 s
+    (about 2100 counters), so that percentiles are exact to 1 % of their value (0.1 µs at
+    the bottom) however long a run lasts; the maximum is kept exactly."""
+
+    SMALLEST = 1e-7
+    LARGEST = 100.0
+    RATIO = 1.01
+
+    def __init__(self) -> None:
+        self.edges = self.SMALLEST * self.RATIO ** np.arange(
+            math.ceil(math.log(self.LARGEST / self.SMALLEST) / math.log(self.RATIO)) + 1
+        )
+        self.counts = np.zeros(len(self.edges) + 1, dtype=np.int64)  # [0, e0), ..., [e_last, inf)
+        self.maximum = 0.0
+
+    def add(self, lateness: float) -> None:
+        self.counts[int(np.searchsorted(self.edges, lateness, side="right"))] += 1
+        self.maximum = max(self.maximum, lateness)
+
+    @property
+    def total(self) -> int:
+        return int(self.counts.sum())
+
+    def percentile(self, q: float) -> float:
+        """The upper edge of the bin holding the q-th percentile (capped at the maximum)."""
+        if not self.total:
+            return 0.0
+        rank = math.ceil(q / 100.0 * self.total)
+        index = int(np.searchsorted(np.cumsum(self.counts), max(rank, 1)))
+        upper = self.edges[index] if index < len(self.edges) else math.inf
+        return float(min(upper, self.maximum))
+
+
 class TickSchedule:
     """Wall-clock schedule of real-time ticks: tick k is due at ``start + k * period``.
 
     :meth:`due` returns how many ticks are due at wall time ``now`` and records the
-    lateness (now - due time) of each tick it hands out; a tick more than ``tolerance`` s
-    late counts as late. Ticks that were skipped by a slow callback are handed out (and
-    counted) at the next call, so no tick is ever silently dropped.
+    lateness (now - due time) of each tick it hands out in a :class:`LatenessHistogram`; a
+    tick more than ``tolerance`` s late counts as late. Ticks that were skipped by a slow
+    callback are handed out (and counted) at the next call, so no tick is ever silently
+    dropped.
     """
 
     def __init__(
@@ -41,7 +76,7 @@ class TickSchedule:
         self.total = total  # no tick beyond this one
         self.ticks = 0
         self.late = 0
-        self.lateness: list[float] = []
+        self.lateness = LatenessHistogram()
 
     def due(self, now: float) -> int:
         """Ticks handed out so far, including the ones newly due at ``now``."""
@@ -50,21 +85,20 @@ class TickSchedule:
             target = min(target, self.total)
         for k in range(self.ticks + 1, target + 1):
             lateness = now - (self.start + k * self.period)
-            self.lateness.append(lateness)
+            self.lateness.add(lateness)
             if lateness > self.tolerance:
                 self.late += 1
         self.ticks = max(self.ticks, target)
         return self.ticks
 
     def summary(self) -> dict[str, float]:
-        values = np.asarray(self.lateness) if self.lateness else np.zeros(1)
         return {
             "count": float(self.late),
             "ticks": float(self.ticks),
             "tolerance": self.tolerance,
-            "lateness_p50": float(np.percentile(values, 50)),
-            "lateness_p99": float(np.percentile(values, 99)),
-            "lateness_max": float(values.max()),
+            "lateness_p50": self.lateness.percentile(50),
+            "lateness_p99": self.lateness.percentile(99),
+            "lateness_max": self.lateness.maximum,
         }
 
 

@@ -19,12 +19,22 @@ read as a scene too. Unknown keys are errors naming the key; ``--set dotted.key=
 overrides any key (the value read as YAML 1.2). :meth:`Scene.settings` gives the validated
 scene as dotted keys, which :func:`parse_scene` of :func:`~vines_msgs_py.settings.nest` turns
 back into the same scene: what ``vines run`` hands every node as ROS parameters.
+
+Resolution (:data:`RESOLUTION`): the plant works in float64 SI units, so a scene must not ask
+for lengths or times below what those floats resolve. The plant locates contact to
+``CONTACT_TOLERANCE`` (7.1e-15) of the motion's scale A (the largest of the initial |q1|,
+|q2|, |q1'|/omega0, |q2'|/omega0 and the drive amplitude E = eps G b); the cavity must be
+``RESOLUTION`` times that, b >= 7.1e-9 A, so that contact is placed to 1e-6 of b. Likewise
+every time step that matters (the linear period, the drive, control and sample periods, the
+duration) must be ``RESOLUTION`` times the spacing of float64 numbers at the scene's end,
+max(|t0|, |t0 + duration|): that bounds t0 and duration (Table 1: about 5e8 s).
 """
 
 from __future__ import annotations
 
 import copy
 import dataclasses
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -32,10 +42,10 @@ from typing import Any
 
 from vines_experiment.end_rule import EndSettings
 from vines_experiment.yaml_input import YamlInputError, parse_yaml, read_yaml_file
-from vines_msgs_py.checks import bounded_number, finite_number
+from vines_msgs_py.checks import bounded_number, finite_number, shown
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.excitation import ExcitationSegment
-from vines_msgs_py.params import TABLE1, RigParameters
+from vines_msgs_py.params import G_MAX, OMEGA_MAX, TABLE1, RigParameters
 from vines_msgs_py.settings import SchemaEntry, check_keys, from_mapping, schema_entries, setting
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, parse_pll_section
@@ -52,18 +62,38 @@ EXCITATION_KEYS = {
     "fixed": ("mode", "G", "Omega", "phase"),
     "pll": ("mode", "G"),
 }
+RESOLUTION = 1e6
+"""A length or time the plant must resolve must be this many times its float64 rounding
+(module docstring): the cavity against the contact tolerance, each period against the
+spacing of float64 times at the scene's end."""
+MAX_SAMPLE_RATE = 1e6
+"""Largest output.sample_rate [Hz]: the samples are for plots and the backbone analysis, which
+need some 100 per period, so 1 MHz serves rigs up to omega0 ~ 6e4 rad/s; the plant places
+events exactly whatever the sample rate."""
+PHASE_LIMIT = 2.0 * math.pi
+"""Largest |phase| [rad] of a phase setting: one turn either way admits both conventions
+(and a phase of 1e300 has no digits left below 2 pi)."""
 
 
 class SceneError(VinesError, ValueError):
     """A scene file or override is invalid (the message names the key)."""
 
 
-def _number(value: Any, where: str, minimum: float | None = None, strict: bool = False) -> float:
+def _number(
+    value: Any,
+    where: str,
+    minimum: float | None = None,
+    strict: bool = False,
+    maximum: float = math.inf,
+    unit: str = "",
+) -> float:
     if value is None:
         raise SceneError(f"{where} is required")
     if minimum is None:
         return finite_number(where, value, SceneError)
-    return bounded_number(where, value, SceneError, minimum, exclusive=strict)
+    return bounded_number(
+        where, value, SceneError, minimum, exclusive=strict, maximum=maximum, unit=unit
+    )
 
 
 # --- the sections that are not a core's own settings ---------------------------------------
@@ -72,21 +102,26 @@ class ExcitationSettings:
     """The ``excitation:`` section: mode free, fixed (G, Omega, phase) or pll (G)."""
 
     mode: str = setting("free", "free (no drive), fixed (G, Omega, phase) or pll (G).")
-    G: float = setting(0.0, "Normalized forcing level G = E/(eps b) (3).")
-    Omega: float = setting(1.0, "Fixed mode: normalized forcing frequency omega/omega0.")
-    phase: float = setting(0.0, "Fixed mode: phase of e at t0.", "rad")
+    G: float = setting(0.0, "Normalized forcing level G = E/(eps b) (3), at most 1e6.")
+    Omega: float = setting(
+        1.0, "Fixed mode: normalized forcing frequency omega/omega0, in (0, 1e3]."
+    )
+    phase: float = setting(0.0, "Fixed mode: phase of e at t0, in [-2 pi, 2 pi].", "rad")
 
     def __post_init__(self) -> None:
         if not isinstance(self.mode, str) or self.mode not in EXCITATION_KEYS:
             raise SceneError(
-                f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {self.mode!r}"
+                f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, "
+                f"got {shown(self.mode)}"
             )
         # the PLL's level must be > 0 (it sets the loop's amplitude); fixed forcing may be zero
-        G = _number(self.G, "excitation.G", minimum=0.0, strict=self.mode == "pll")
-        Omega = _number(self.Omega, "excitation.Omega", minimum=0.0, strict=True)
+        pll = self.mode == "pll"
+        G = _number(self.G, "excitation.G", minimum=0.0, strict=pll, maximum=G_MAX)
+        Omega = _number(self.Omega, "excitation.Omega", 0.0, strict=True, maximum=OMEGA_MAX)
+        phase = _number(self.phase, "excitation.phase", -PHASE_LIMIT, maximum=PHASE_LIMIT)
         object.__setattr__(self, "G", G)
         object.__setattr__(self, "Omega", Omega)
-        object.__setattr__(self, "phase", _number(self.phase, "excitation.phase"))
+        object.__setattr__(self, "phase", phase)
 
     def as_mapping(self) -> dict[str, Any]:
         """The keys that apply to this mode."""
@@ -118,10 +153,13 @@ class InitialSettings:
 class OutputSettings:
     """The ``output:`` section."""
 
-    sample_rate: float = setting(0.0, "Output samples per second; 0: none.", "Hz")
+    sample_rate: float = setting(
+        0.0, "Output samples per second, at most 1e6 (plots need ~100 a period); 0: none.", "Hz"
+    )
 
     def __post_init__(self) -> None:
-        rate = _number(self.sample_rate or 0.0, "output.sample_rate", 0.0)
+        rate = self.sample_rate if self.sample_rate is not None else 0.0
+        rate = _number(rate, "output.sample_rate", 0.0, maximum=MAX_SAMPLE_RATE, unit="Hz")
         object.__setattr__(self, "sample_rate", rate)
 
 
@@ -234,15 +272,18 @@ def resolve_scene(name_or_path: str | Path) -> Path:
     if not str(name_or_path):
         raise SceneError("the scene name or path is empty")
     path = Path(name_or_path)
-    if path.exists():
-        return path
     name = path.name[: -len(".yaml")] if path.name.endswith(".yaml") else path.name
     candidate = _shipped_dir() / f"{name}.yaml"
-    if str(path) == path.name and candidate.is_file():
-        return Path(str(candidate))
+    try:
+        if path.exists():
+            return path
+        if str(path) == path.name and candidate.is_file():
+            return Path(str(candidate))
+    except OSError as exc:  # e.g. a name too long for the file system
+        raise SceneError(f"cannot read scene {shown(str(path), 200)}: {exc.strerror}") from None
     shipped = ", ".join(shipped_scenes()) or "none"
     raise SceneError(
-        f"no scene file {str(name_or_path)!r} and no shipped scene of that name "
+        f"no scene file {shown(str(name_or_path), 200)} and no shipped scene of that name "
         f"(shipped: {shipped})"
     )
 
@@ -279,11 +320,11 @@ def from_params_layout(document: dict, where: str, chain: tuple[Path, ...] = ())
     for section in sections:
         parameters = section["ros__parameters"] or {}
         if not isinstance(parameters, dict):
-            raise SceneError(f"{where}: ros__parameters must be a mapping, got {parameters!r}")
+            raise SceneError(f"{where}: ros__parameters must be a mapping, got {shown(parameters)}")
         flat.update(flatten(parameters))
     base_name = flat.pop("scene", DEFAULT_SCENE)
     if not isinstance(base_name, str):
-        raise SceneError(f"{where}: the scene parameter must be a string, got {base_name!r}")
+        raise SceneError(f"{where}: the scene parameter must be a string, got {shown(base_name)}")
     base = read_scene_document(base_name, chain)[0] if base_name else {}
     for key, value in flat.items():
         if key.split(".")[0] in SCENE_KEYS:
@@ -297,7 +338,7 @@ def parse_assignment(assignment: str) -> tuple[str, Any]:
     key, sep, text = assignment.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise SceneError(f"--set expects KEY=VALUE, got {assignment!r}")
+        raise SceneError(f"--set expects KEY=VALUE, got {shown(assignment)}")
     try:
         value = parse_yaml(text, f"--set {key}") if text.strip() else None
     except YamlInputError as exc:
@@ -309,7 +350,7 @@ def set_key(document: dict, key: str, value: Any) -> None:
     """Set ``dotted.key`` in a scene document in place (sections created as needed)."""
     parts = key.split(".")
     if any(not part for part in parts):
-        raise SceneError(f"{key!r} is not a dotted key")
+        raise SceneError(f"{shown(key)} is not a dotted key")
     node = document
     for depth, part in enumerate(parts[:-1]):
         child = node.get(part)
@@ -362,7 +403,7 @@ def parse_scene(document: dict, source: str = "<scene>") -> Scene:
     description = document.get("description", "")
     if not isinstance(description, str):
         raise SceneError("description must be a string")
-    return Scene(
+    scene = Scene(
         rig=rig,
         initial_state=_parse_initial(document.get("initial"), rig),
         excitation=excitation,
@@ -374,6 +415,53 @@ def parse_scene(document: dict, source: str = "<scene>") -> Scene:
         description=description,
         source=source,
     )
+    check_resolution(scene)
+    return scene
+
+
+def motion_scale(scene: Scene) -> float:
+    """The scene's scale of positions [m]: the largest of the initial |q1|, |q2|,
+    |q1'|/omega0, |q2'|/omega0 and the drive amplitude E = eps G b."""
+    rig, state = scene.rig, scene.initial_state
+    drive = float(rig.E_from_G(scene.excitation.G)) if scene.excitation.mode != "free" else 0.0
+    speeds = (abs(state.q1_dot) / rig.omega0, abs(state.q2_dot) / rig.omega0)
+    return max(abs(state.q1), abs(state.q2), *speeds, drive)
+
+
+def check_resolution(scene: Scene) -> None:
+    """SceneError unless the plant's float64 lengths and times resolve the scene (module
+    docstring): b against the motion's scale, each period against the time spacing."""
+    b, scale = scene.rig.b, motion_scale(scene)
+    b_limit = RESOLUTION * CONTACT_TOLERANCE * scale
+    if b < b_limit:
+        raise SceneError(
+            f"rig.b = {b:.3g} m is below what the plant resolves in this scene: it places "
+            f"contact to {CONTACT_TOLERANCE:.2g} of the motion's scale {scale:.3g} m (initial "
+            f"state, drive amplitude) and b must be {RESOLUTION:g} times that: b >= "
+            f"{b_limit:.3g} m"
+        )
+    horizon = max(abs(scene.t0), abs(scene.t_limit))
+    if not math.isfinite(horizon):
+        raise SceneError(f"t0 + duration must be finite, got {scene.t_limit}")
+    spacing = math.ulp(horizon)
+    steps = {
+        "the duration": scene.duration,
+        "the linear period 2 pi/omega0": 2.0 * math.pi / scene.rig.omega0,
+    }
+    if scene.excitation.mode == "fixed":
+        omega = float(scene.rig.omega_from_Omega(scene.excitation.Omega))
+        steps["the drive period 2 pi/(Omega omega0)"] = 2.0 * math.pi / omega
+    if scene.pll is not None:
+        steps["the control period 1/pll.control_rate"] = 1.0 / scene.pll.control_rate
+    if scene.sample_rate > 0.0:
+        steps["the sample period 1/output.sample_rate"] = 1.0 / scene.sample_rate
+    for what, step in steps.items():
+        if step < RESOLUTION * spacing:
+            raise SceneError(
+                f"float64 times near max(|t0|, |t0 + duration|) = {horizon:.6g} s are "
+                f"{spacing:.3g} s apart, too coarse for {what} = {step:.3g} s (it must be "
+                f"{RESOLUTION:g} times that spacing); lower t0 or duration"
+            )
 
 
 def _section(document: dict, name: str) -> dict:
@@ -381,7 +469,7 @@ def _section(document: dict, name: str) -> dict:
     if value is None:
         return {}
     if not isinstance(value, dict):
-        raise SceneError(f"{name} must be a mapping, got {value!r}")
+        raise SceneError(f"{name} must be a mapping, got {shown(value)}")
     return copy.deepcopy(value)
 
 
@@ -389,11 +477,11 @@ def _parse_excitation(section: Any) -> ExcitationSettings:
     if section is None:
         return ExcitationSettings("free")
     if not isinstance(section, dict):
-        raise SceneError(f"excitation must be a mapping, got {section!r}")
+        raise SceneError(f"excitation must be a mapping, got {shown(section)}")
     mode = section.get("mode")
     if not isinstance(mode, str) or mode not in EXCITATION_KEYS:
         raise SceneError(
-            f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {mode!r}"
+            f"excitation.mode must be one of {', '.join(EXCITATION_KEYS)}, got {shown(mode)}"
         )
     check_keys(section, EXCITATION_KEYS[mode], f"excitation (mode {mode})", SceneError)
     if mode != "free" and section.get("G") is None:
@@ -412,6 +500,8 @@ def _parse_initial(section: Any, rig: RigParameters) -> PlantState:
         n = settings.normalized
         values = [_number(getattr(n, k), f"initial.normalized.{k}") for k in NORMALIZED_STATE_KEYS]
         state = PlantState(*rig.from_normalized_state(*values))
+        if not all(math.isfinite(getattr(state, k)) for k in SI_STATE_KEYS):
+            raise SceneError(f"initial.normalized: the SI state overflows float64: {state}")
         where = "initial.normalized.w"
     else:
         state = PlantState(*(_number(getattr(settings, k), f"initial.{k}") for k in SI_STATE_KEYS))

@@ -1,12 +1,16 @@
 """Reading YAML input safely: YAML 1.2 numbers, no duplicate keys, no aliases, bounded size.
 
 PyYAML speaks YAML 1.1, where ``1e-12`` is a string and ``1:30`` is the number 90; here
-numbers follow YAML 1.2's core schema, a key given twice is an error, and aliases (the
-"billion laughs" blow-up) are refused. Only regular files up to ``MAX_BYTES`` are read.
+plain scalars follow YAML 1.2's core schema (null, bool, int, float; everything else, dates
+and ``<<`` included, is a string), a key given twice is an error, and aliases (the "billion
+laughs" blow-up) are refused. Only regular files up to ``MAX_BYTES`` are read, opened without
+blocking (a FIFO or device is refused, never waited on). Every failure is one
+:class:`YamlInputError` naming the document.
 """
 
 from __future__ import annotations
 
+import os
 import re
 import stat
 from pathlib import Path
@@ -14,6 +18,7 @@ from typing import Any
 
 import yaml
 
+from vines_msgs_py.checks import shown
 from vines_msgs_py.errors import VinesError
 
 MAX_BYTES = 1_000_000
@@ -58,34 +63,37 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep)
 
 
-# YAML 1.2 core schema for int, float and bool (on this class's own copy of the resolvers:
-# PyYAML's are shared by every loader and dumper)
-_StrictLoader.yaml_implicit_resolvers = {
-    first: list(resolvers) for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-for first, resolvers in list(_StrictLoader.yaml_implicit_resolvers.items()):
-    _StrictLoader.yaml_implicit_resolvers[first] = [
-        (tag, regexp)
-        for tag, regexp in resolvers
-        if tag not in ("tag:yaml.org,2002:float", "tag:yaml.org,2002:int", "tag:yaml.org,2002:bool")
-    ]
-_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
-_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT_12, list("-+0123456789"))
+# YAML 1.2 core schema: null, bool, int (before float: the first match wins), float; on this
+# class's own resolver table (PyYAML's is shared by every loader and dumper)
+_StrictLoader.yaml_implicit_resolvers = {}
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:null", re.compile(r"^(~|null|Null|NULL|)$"), ["~", "n", "N", ""]
+)
 _StrictLoader.add_implicit_resolver(
     "tag:yaml.org,2002:bool", re.compile(r"^(true|True|TRUE|false|False|FALSE)$"), list("tTfF")
 )
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT_12, list("-+0123456789"))
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_12, list("-+0123456789."))
 
 
 def _construct_int(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> int:
     text = str(loader.construct_scalar(node))
-    return int(text, 0) if text[:2] in ("0o", "0x") else int(text, 10)  # 010 is ten
+    try:
+        return int(text, 0) if text[:2] in ("0o", "0x") else int(text, 10)  # 010 is ten
+    except ValueError:  # an explicit !!int that is not one, or beyond 4300 digits
+        raise YamlInputError(
+            f"line {node.start_mark.line + 1}: not an integer (or too long): {shown(text)}"
+        ) from None
 
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
 
 
 def _construct_bool(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> bool:
-    return str(loader.construct_scalar(node)).lower() == "true"
+    text = str(loader.construct_scalar(node))
+    if text.lower() not in ("true", "false"):  # an explicit !!bool yes
+        raise YamlInputError(f"line {node.start_mark.line + 1}: not true or false: {shown(text)}")
+    return text.lower() == "true"
 
 
 _StrictLoader.add_constructor("tag:yaml.org,2002:bool", _construct_bool)
@@ -101,25 +109,46 @@ def parse_yaml(text: str, where: str) -> Any:
         raise YamlInputError(f"{where} is not valid YAML: {' '.join(str(exc).split())}") from None
     except RecursionError:
         raise YamlInputError(f"{where}: nesting too deep") from None
+    except (ValueError, TypeError, OverflowError) as exc:  # a constructor refusing an explicit tag
+        raise YamlInputError(f"{where}: bad value: {' '.join(str(exc).split())}") from None
 
 
 def read_yaml_file(path: str | Path, what: str = "file") -> Any:
     """Read a regular YAML file of at most MAX_BYTES (UTF-8)."""
-    path = Path(path)
+    data = read_regular_file(path, what, MAX_BYTES)
     try:
-        info = path.stat()
-    except OSError as exc:
-        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
-    if not stat.S_ISREG(info.st_mode):
-        raise YamlInputError(f"cannot read {what} {path}: not a regular file")
-    if info.st_size > MAX_BYTES:
-        raise YamlInputError(f"{what} {path} is larger than {MAX_BYTES} bytes")
-    try:
-        with path.open("rb") as handle:
-            data = handle.read(MAX_BYTES + 1)
         text = data.decode("utf-8")
-    except OSError as exc:
-        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
     except UnicodeDecodeError:
         raise YamlInputError(f"cannot read {what} {path}: not UTF-8 text") from None
     return parse_yaml(text, f"{what} {path}")
+
+
+def read_regular_file(path: str | Path, what: str, max_bytes: int) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``max_bytes``). It is opened without
+    blocking and checked after opening, so a FIFO, a device or a directory is refused, never
+    read from or waited on; a file that grows while read is cut off at ``max_bytes``."""
+    if "\x00" in str(path):
+        raise YamlInputError(f"cannot read {what} {shown(str(path))}: the path holds a NUL byte")
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except OSError as exc:
+        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    try:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a directory" if stat.S_ISDIR(info.st_mode) else "a FIFO, socket or device"
+            raise YamlInputError(f"cannot read {what} {path}: not a regular file ({kind})")
+        if info.st_size > max_bytes:
+            raise YamlInputError(f"{what} {path} is larger than {max_bytes} bytes")
+        chunks, size = [], 0
+        while size <= max_bytes and (chunk := os.read(fd, max_bytes + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise YamlInputError(f"cannot read {what} {path}: {exc.strerror}") from None
+    finally:
+        os.close(fd)
+    data = b"".join(chunks)
+    if len(data) > max_bytes:
+        raise YamlInputError(f"{what} {path} is larger than {max_bytes} bytes")
+    return data

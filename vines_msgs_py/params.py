@@ -7,6 +7,18 @@ coefficient of restitution ``r`` [-]. The paper's Table 1 is the default.
 Normalized set (Eqs. 3-6, 40): eps = m/M, omega0 = sqrt(k/M), lambda = c/(m omega0),
 R = (1-r)/(1+r); G = E/(eps b), Omega = omega/omega0, tau = omega0 t, and the barycentric
 coordinates v = (q1 + eps q2)/b, w = (q1 - q2)/b with primes d/dtau.
+
+Ranges (:data:`RANGES`): each parameter spans rigs from a milligram MEMS resonator to a
+10 000 t structure, and no further, so that every derived quantity stays finite in float64,
+far from overflow and (for the rig's own scales) underflow: omega0 = sqrt(k/M) lies in
+[1e-5, 1e9] rad/s, eps = m/M in [1e-13, 1e13], lambda = c/(m omega0) below 1e21, b omega0 in
+[1e-14, 1e12] m/s; the highest powers the closed forms and the plant's event search form
+(lambda^4, cubes of b omega0 and of the drive's speed E omega0 <= 1e31 m/s) stay below 1e100
+and, for the rig scales, above 1e-100. ``c`` reaches the critical damping 2 sqrt(k M) <=
+6.3e9 N s/m of every rig in range; ``b`` goes from a nanometre (a smaller cavity is below the
+roughness of its walls; scenes also check b against the plant's resolution of the motion,
+``vines_experiment.scene``) to a kilometre. The normalized forcing level is bounded by
+:data:`G_MAX`, the detuning by :data:`SIGMA_MAX`, the drive frequency by :data:`OMEGA_MAX`.
 """
 
 from __future__ import annotations
@@ -25,6 +37,28 @@ from vines_msgs_py.settings import from_mapping, setting
 EPSILON_SMALL_LIMIT = 0.1
 """Above this mass ratio the first-order multiple scales analysis is not reliable."""
 
+RANGES: dict[str, tuple[float, float]] = {
+    "M": (1e-6, 1e7),
+    "c": (0.0, 1e10),
+    "k": (1e-3, 1e12),
+    "m": (1e-6, 1e7),
+    "b": (1e-9, 1e3),
+    "r": (0.0, 1.0),
+}
+"""Allowed [min, max] of each physical parameter, SI (module docstring: why)."""
+UNITS = {"M": "kg", "c": "N s/m", "k": "N/m", "m": "kg", "b": "m", "r": ""}
+
+G_MAX = 1e6
+"""Largest normalized forcing level G = E/(eps b). The NES acts from G_min of (55), O(1) for
+any rig, up; 1e6 times that keeps G^2 in the resonance quartic (64) and the drive amplitude
+E = eps G b (at most 1e22 m over the rig ranges) finite with room to spare."""
+SIGMA_MAX = 1e6
+"""Largest |sigma| of the detuning Omega = 1 + sigma eps (24): the slow flow is an expansion
+for sigma = O(1); 1e6 keeps sigma^2 in (54) and (55) finite for every rig in range."""
+OMEGA_MAX = 1e3
+"""Largest normalized drive frequency omega/omega0: far above resonance (the LO's response to
+the base falls as 1/Omega), and the drive period stays resolved by float64 times."""
+
 
 class ParameterError(VinesError, ValueError):
     """A rig parameter is outside its allowed range (the message names it and the range)."""
@@ -42,28 +76,27 @@ def _check_positive(name: str, value: Any, unit: str) -> float:
     return bounded_number(name, value, ParameterError, exclusive=True, unit=unit)
 
 
+def _check_range(name: str, value: Any) -> float:
+    low, high = RANGES[name]
+    return bounded_number(name, value, ParameterError, low, maximum=high, unit=UNITS[name])
+
+
 @dataclass(frozen=True)
 class RigParameters:
     """Physical LO-VI NES parameters in SI units; validated on construction."""
 
-    M: float = setting(3.807, "Primary (LO) mass.", "kg")
-    c: float = setting(2.53, "Primary damping.", "N s/m")
-    k: float = setting(11.68e3, "Primary stiffness.", "N/m")
-    m: float = setting(0.032, "Particle (NES) mass.", "kg")
-    b: float = setting(0.015, "Half the cavity width: contact at |q1 - q2| = b (2).", "m")
-    r: float = setting(0.65, "Newton's coefficient of restitution (2).")
+    M: float = setting(3.807, "Primary (LO) mass, 1e-6 to 1e7.", "kg")
+    c: float = setting(2.53, "Primary damping, 0 to 1e10.", "N s/m")
+    k: float = setting(11.68e3, "Primary stiffness, 1e-3 to 1e12.", "N/m")
+    m: float = setting(0.032, "Particle (NES) mass, 1e-6 to 1e7.", "kg")
+    b: float = setting(
+        0.015, "Half the cavity width: contact at |q1 - q2| = b (2), 1e-9 to 1e3.", "m"
+    )
+    r: float = setting(0.65, "Newton's coefficient of restitution (2), 0 to 1.")
 
     def __post_init__(self) -> None:
-        set_ = object.__setattr__
-        set_(self, "M", _check_positive("M", self.M, "kg"))
-        set_(self, "k", _check_positive("k", self.k, "N/m"))
-        set_(self, "m", _check_positive("m", self.m, "kg"))
-        set_(self, "b", _check_positive("b", self.b, "m"))
-        set_(self, "c", bounded_number("c", self.c, ParameterError, unit="N s/m"))
-        r = _check_finite("r", self.r)
-        if not 0.0 <= r <= 1.0:
-            raise ParameterError(f"r must lie in [0, 1], got {r}")
-        set_(self, "r", r)
+        for name in RANGES:
+            object.__setattr__(self, name, _check_range(name, getattr(self, name)))
 
     # --- normalized parameters, Eqs. (3) and (40) ---
     @property

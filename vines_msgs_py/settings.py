@@ -18,6 +18,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
+from vines_msgs_py.checks import SHOWN_CHARS, shown
 from vines_msgs_py.errors import VinesError
 
 SettingType = type | types.UnionType
@@ -73,12 +74,26 @@ def _settings_class(kind: Any) -> type | None:
     return None
 
 
+SHOWN_KEYS = 5
+"""Unknown keys named in one error (the rest counted)."""
+
+
 def check_keys(mapping: dict, allowed: typing.Iterable[str], where: str, error: type) -> None:
     """``error`` naming the unknown keys of the ``where`` section (and the allowed ones)."""
     allowed = tuple(allowed)
-    unknown = sorted(str(k) for k in mapping if k not in allowed)
+    unknown = sorted(_key_text(k) for k in mapping if k not in allowed)
     if unknown:
-        raise error(f"unknown {where} key(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")
+        named = ", ".join(unknown[:SHOWN_KEYS])
+        if len(unknown) > SHOWN_KEYS:
+            named += f" and {len(unknown) - SHOWN_KEYS} more"
+        raise error(f"unknown {where} key(s) {named}; allowed: {', '.join(allowed)}")
+
+
+def _key_text(key: Any) -> str:
+    """A key as written when it is a plain printable name, else its (cut) repr."""
+    if isinstance(key, str) and key and key.isprintable() and key.strip() == key:
+        return key if len(key) <= SHOWN_CHARS else shown(key)
+    return shown(key)
 
 
 def from_mapping(cls: type, mapping: Any, where: str, error: type[VinesError]) -> Any:
@@ -90,7 +105,7 @@ def from_mapping(cls: type, mapping: Any, where: str, error: type[VinesError]) -
     if mapping is None:
         mapping = {}
     if not isinstance(mapping, dict):
-        raise error(f"{where} must be a mapping, got {mapping!r}")
+        raise error(f"{where} must be a mapping, got {shown(mapping)}")
     names = [f.name for f in dataclasses.fields(cls)]
     check_keys(mapping, names, where, error)
     hints = typing.get_type_hints(cls)

@@ -20,6 +20,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
+from vines_msgs_py import cdr
 from vines_msgs_py.excitation import DRIVE_STATES
 
 JOINT_NAMES = ("primary", "particle")
@@ -78,6 +79,12 @@ ALL_TOPICS = (
 
 END_EVENT = "end"
 """Last event of a publishing node: its fields are ``published.<topic>`` message counts."""
+
+RUN_LABEL_PREFIX = "run="
+"""Float64MultiArray messages carry the run id as the label of their first (unit) dimension."""
+HEADER_TYPES = ("sensor_msgs/msg/JointState", "diagnostic_msgs/msg/DiagnosticArray")
+"""Messages with a std_msgs/Header: the run id travels as ``header.frame_id``."""
+ARRAY_TYPE = "std_msgs/msg/Float64MultiArray"
 
 
 # --- time ---------------------------------------------------------------------------
@@ -155,9 +162,61 @@ def decode_state(msg: Any) -> JointSample:
     )
 
 
+# --- the run id: which run a message belongs to ------------------------------------
+def _run_dimension(stride: int) -> Any:
+    return message_class("std_msgs/msg/MultiArrayDimension")(
+        label=RUN_LABEL_PREFIX, size=1, stride=stride
+    )
+
+
+def tag_run(msg: Any, run_id: str) -> Any:
+    """Write ``run_id`` into a vines message (``header.frame_id``, or the label of a
+    Float64MultiArray's leading run dimension); other messages are returned unchanged."""
+    if hasattr(msg, "header"):
+        msg.header.frame_id = run_id
+    elif hasattr(msg, "layout") and msg.layout.dim:
+        msg.layout.dim[0].label = RUN_LABEL_PREFIX + run_id
+    return msg
+
+
+def run_id_of(msg: Any) -> str | None:
+    """The run id a decoded vines message carries (None: a message without one)."""
+    if hasattr(msg, "header"):
+        return str(msg.header.frame_id)
+    if hasattr(msg, "layout"):
+        dims = msg.layout.dim
+        if dims and dims[0].label.startswith(RUN_LABEL_PREFIX):
+            return dims[0].label[len(RUN_LABEL_PREFIX) :]
+    return None
+
+
+def raw_run_id(type_name: str, data: bytes) -> str | None:
+    """The run id in rclpy's serialized bytes of a vines message, without deserializing:
+    ``header.frame_id`` after the stamp for a Header message, dim[0].label (after the
+    dimension count) for a Float64MultiArray. None when absent or malformed (a foreign
+    message, or one that is not little-endian CDR)."""
+    header = type_name in HEADER_TYPES
+    if not header and type_name != ARRAY_TYPE:
+        return None
+    prefix = b"" if header else RUN_LABEL_PREFIX.encode()
+    try:
+        reader = cdr.CdrReader(data)
+        if reader.order != "<":  # rclpy writes little endian: a foreign message
+            return None
+        if header:
+            reader.take(8, 4)  # header.stamp: int32 sec, uint32 nanosec
+        elif reader.uint32() == 0:  # no dimension, so no run dimension
+            return None
+        label = reader.string_bytes()
+        return label[len(prefix) :].decode("ascii") if label.startswith(prefix) else None
+    except ValueError:  # cut short, no NUL, not ASCII (UnicodeDecodeError)
+        return None
+
+
 # --- labelled float64 records: std_msgs/Float64MultiArray --------------------------
-# A record is a 1 x n matrix: dim[0].label = the record kind (event type), dim[1].label =
-# the n field names joined by ",". Values are exact float64 (times included).
+# A record is a 1 x 1 x n array: dim[0] = the run dimension (label ``run=<id>``), dim[1].label
+# = the record kind (event type), dim[2].label = the n field names joined by ",". Values are
+# exact float64 (times included).
 class Record(NamedTuple):
     kind: str
     fields: dict[str, float]
@@ -189,6 +248,7 @@ def encode_record(kind: str, fields: Mapping[str, float], msg: Any = None) -> An
     dimension = message_class("std_msgs/msg/MultiArrayDimension")
     msg = msg if msg is not None else PLANT_EVENTS.msg_class()()
     msg.layout.dim = [
+        _run_dimension(len(names)),
         dimension(label=kind, size=1, stride=len(names)),
         dimension(label=",".join(names), size=len(names), stride=1),
     ]
@@ -197,10 +257,18 @@ def encode_record(kind: str, fields: Mapping[str, float], msg: Any = None) -> An
     return msg
 
 
+def _run_dims(msg: Any, what: str) -> list[Any]:
+    """The dimensions after the leading run dimension (ValueError if there is none)."""
+    dims = list(msg.layout.dim)
+    if not dims or not dims[0].label.startswith(RUN_LABEL_PREFIX) or dims[0].size != 1:
+        raise ValueError(f"not a vines {what} (no leading run dimension)")
+    return dims[1:]
+
+
 def decode_record(msg: Any) -> Record:
-    dims = msg.layout.dim
+    dims = _run_dims(msg, "record")
     if len(dims) != 2 or dims[0].size != 1:
-        raise ValueError("not a vines record (expected a 1 x n labelled Float64MultiArray)")
+        raise ValueError("not a vines record (expected a 1 x 1 x n labelled Float64MultiArray)")
     names = dims[1].label.split(",") if dims[1].label else []
     values = [float(x) for x in msg.data]
     if len(names) != len(values):
@@ -208,13 +276,20 @@ def decode_record(msg: Any) -> Record:
     return Record(dims[0].label, dict(zip(names, values, strict=True)))
 
 
-_END_LABEL = len(END_EVENT + "\0").to_bytes(4, "little") + (END_EVENT + "\0").encode()
-
-
-def is_end_record(serialized: bytes) -> bool:
-    """Whether rclpy's serialized bytes of a labelled record are an ``end`` record, without
-    deserializing: CDR (little endian) header 4 bytes, the dim count 4, then dim[0].label."""
-    return serialized[:2] == b"\x00\x01" and serialized[8 : 8 + len(_END_LABEL)] == _END_LABEL
+def is_end_record(serialized: bytes, run_id: str) -> bool:
+    """Whether rclpy's serialized bytes are run ``run_id``'s ``end`` record, without
+    deserializing: the labels of dim[0] (``run=<id>``) and dim[1] (the record kind)."""
+    try:
+        reader = cdr.CdrReader(serialized)
+        if reader.order != "<":  # rclpy writes little endian: a foreign message
+            return False
+        reader.uint32()  # the dimension count
+        if reader.string_bytes() != (RUN_LABEL_PREFIX + run_id).encode():
+            return False
+        reader.take(8, 4)  # dim[0].size and stride, uint32 each
+        return reader.string_bytes() == END_EVENT.encode()
+    except ValueError:  # not a record (cut short)
+        return False
 
 
 def end_fields(published: Mapping[str, int]) -> dict[str, float]:
@@ -267,6 +342,7 @@ def encode_command(
     rows = [[float(getattr(seg, name)) for name in SEGMENT_FIELDS] for seg in segments]
     msg = msg if msg is not None else COMMAND.msg_class()()
     msg.layout.dim = [
+        _run_dimension(4 * len(rows)),
         dimension(label="segment", size=len(rows), stride=4 * len(rows)),
         dimension(label=",".join(SEGMENT_FIELDS), size=4, stride=4),
     ]
@@ -277,14 +353,21 @@ def encode_command(
 
 
 def decode_command(msg: Any) -> Command:
-    dims = msg.layout.dim
+    """The command in ``msg``; ValueError for anything else (a malformed or foreign message:
+    wrong layout, counts that do not match, a drive state index out of range)."""
+    dims = _run_dims(msg, "excitation command")
     if len(dims) != 2 or dims[1].label != ",".join(SEGMENT_FIELDS) or msg.layout.data_offset != 2:
         raise ValueError(f"not an excitation command (columns must be {SEGMENT_FIELDS})")
     data = [float(x) for x in msg.data]
     if len(data) != 2 + 4 * dims[0].size:
         raise ValueError(f"command has {len(data)} values for {dims[0].size} segments")
+    state = data[1]
+    if not (state.is_integer() and 0 <= state < len(DRIVE_STATES)):
+        raise ValueError(
+            f"command drive state index {state!r} is not one of 0-{len(DRIVE_STATES) - 1}"
+        )
     rows = [SegmentRecord(*data[i : i + 4]) for i in range(2, len(data), 4)]
-    return Command(data[0], DRIVE_STATES[int(data[1])], rows)
+    return Command(data[0], DRIVE_STATES[int(state)], rows)
 
 
 # --- PLL status: diagnostic_msgs/DiagnosticArray -----------------------------------

@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from vines_msgs_py.checks import bounded_number, finite_number, whole_number
+from vines_msgs_py.checks import bounded_number, finite_number, shown, whole_number
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.params import RigParameters
+from vines_msgs_py.params import OMEGA_MAX, RigParameters
 from vines_msgs_py.settings import check_keys, setting
 
 
@@ -24,6 +24,16 @@ class PLLConfigError(VinesError, ValueError):
 REFERENCES = ("barycentric", "q1")
 PHASE_REFERENCES = ("displacement", "force")
 DETECTORS = ("phasor", "product", "product_normalized")
+MAX_CONTROL_RATE = 1e5
+"""Largest pll.control_rate [Hz]. Digital controllers of vibration test rigs run at 1-100 kHz,
+and 100 kHz is over 1e4 steps per linear period of Table 1; a lock-step control step costs
+some 0.1 ms of Python, so 100 kHz already simulates 10x slower than real time (scenes also
+check the control period against the float64 spacing of their times, scene.RESOLUTION)."""
+MAX_PERIODS = 1_000_000
+"""Largest count of periods of a detector window (lock, settle, modulation): a million VCO
+periods is 31 hours at Table 1; the windows hold one entry per period."""
+PHASE_LIMIT = 2.0 * math.pi
+"""Largest |initial_phase| [rad]: one turn either way."""
 
 
 @dataclass(frozen=True)
@@ -36,8 +46,13 @@ class PLLConfig:
     Omega_L: float = setting(2.0, "Low-pass cut-off (85).", "1/tau")
     K_p: float = setting(0.1, "Proportional gain of (87), frequency per detector unit.")
     K_I: float = setting(0.004, "Integral gain of (87), frequency per detector unit and tau.")
-    Omega_VCO: float = setting(1.0, "VCO centre frequency (89), normalized by omega0.")
-    control_rate: float = setting(100.0, "Control steps per second.", "Hz")
+    Omega_VCO: float = setting(1.0, "VCO centre frequency (89), normalized by omega0; <= 1e3.")
+    control_rate: float = setting(
+        100.0,
+        "Control steps per second: >= 8 per linear period, <= 1e5 (a real rig's controller "
+        "rate; Python takes ~0.1 ms a step).",
+        "Hz",
+    )
     reference: str = setting(
         "barycentric", "Measured signal: barycentric v = (q1 + eps q2)/b, or q1 (q1/b)."
     )
@@ -48,20 +63,22 @@ class PLLConfig:
         "phasor", "Loop error: one-period phasor, the product (83), or (83) normalized."
     )
     initial_phase: float | str = setting(
-        "aligned", "VCO phase at t0, or aligned: zero phase error for the state at t0.", "rad"
+        "aligned",
+        "VCO phase at t0 in [-2 pi, 2 pi], or aligned: zero phase error for the state at t0.",
+        "rad",
     )
     lock_tolerance: float = setting(
         math.radians(1.0), "Lock band on the measured phase error.", "rad"
     )
-    lock_periods: int = setting(20, "Consecutive VCO periods inside the band for lock.")
+    lock_periods: int = setting(20, "Consecutive VCO periods inside the band for lock, <= 1e6.")
     settle_tolerance: float = setting(
         1e-3, "Relative spread of the fundamental's amplitude allowed over settle_periods."
     )
-    settle_periods: int = setting(20, "VCO periods of the settle window.")
+    settle_periods: int = setting(20, "VCO periods of the settle window, <= 1e6.")
     modulation_tolerance: float = setting(
         0.05, "Relative back-and-forth amplitude motion over modulation_periods: cannot lock."
     )
-    modulation_periods: int = setting(40, "VCO periods of the modulation window.")
+    modulation_periods: int = setting(40, "VCO periods of the modulation window, <= 1e6.")
     existence_check: bool = setting(
         True, "cannot_lock at once when G is below the 2-IPP existence bound."
     )
@@ -82,6 +99,8 @@ class _Spec:
     name: str
     kind: str  # positive, nonnegative, count, choice, phase, flag, preset
     choices: tuple[str, ...] = ()
+    maximum: float = math.inf
+    unit: str = ""
 
 
 _SPECS = (
@@ -89,8 +108,8 @@ _SPECS = (
     _Spec("Omega_L", "positive"),
     _Spec("K_p", "nonnegative"),
     _Spec("K_I", "nonnegative"),
-    _Spec("Omega_VCO", "positive"),
-    _Spec("control_rate", "positive"),
+    _Spec("Omega_VCO", "positive", maximum=OMEGA_MAX),
+    _Spec("control_rate", "positive", maximum=MAX_CONTROL_RATE, unit="Hz"),
     _Spec("reference", "choice", REFERENCES),
     _Spec("phase_reference", "choice", PHASE_REFERENCES),
     _Spec("detector", "choice", DETECTORS),
@@ -119,19 +138,29 @@ def _validate(spec: _Spec, value: Any) -> Any:
     if spec.kind == "choice":
         if value not in spec.choices:
             allowed = ", ".join(spec.choices)
-            raise PLLConfigError(f"pll.{name} must be one of {allowed}, got {value!r}")
+            raise PLLConfigError(f"pll.{name} must be one of {allowed}, got {shown(value)}")
         return value
     if spec.kind == "flag":
         if not isinstance(value, bool):
-            raise PLLConfigError(f"pll.{name} must be true or false, got {value!r}")
+            raise PLLConfigError(f"pll.{name} must be true or false, got {shown(value)}")
         return value
     if spec.kind == "phase":
-        return value if value == "aligned" else _number(name, value)
+        if value == "aligned":
+            return value
+        limit = PHASE_LIMIT
+        return bounded_number(f"pll.{name}", value, PLLConfigError, -limit, maximum=limit)
     if spec.kind == "count":
-        return whole_number(f"pll.{name}", value, PLLConfigError)
+        return whole_number(f"pll.{name}", value, PLLConfigError, maximum=MAX_PERIODS)
     if spec.kind in ("positive", "nonnegative"):
         exclusive = spec.kind == "positive"
-        return bounded_number(f"pll.{name}", value, PLLConfigError, exclusive=exclusive)
+        return bounded_number(
+            f"pll.{name}",
+            value,
+            PLLConfigError,
+            exclusive=exclusive,
+            maximum=spec.maximum,
+            unit=spec.unit,
+        )
     return _number(name, value)
 
 
@@ -144,7 +173,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 def _check_preset(name: Any) -> str:
     if not isinstance(name, str) or name not in PRESETS:
-        raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {name!r}")
+        raise PLLConfigError(f"pll.preset must be one of {', '.join(PRESETS)}, got {shown(name)}")
     return name
 
 

@@ -11,6 +11,12 @@ the next zero crossing of e; with ``release_on_settle`` false the loop keeps dri
 "cannot_lock" when G is below the existence bound of the 2-IPP phase resonance, when the lock or
 settle timeout passes, or when the response amplitude keeps modulating; the excitation is then
 switched off the same way. docs/pll.md explains the design.
+
+Memory does not grow with the run: every history the loop keeps is a window (the phasor
+detector's last VCO period, the settle and modulation detectors' last settle_periods and
+modulation_periods period amplitudes, the settle window's marks), and ``events`` holds a few
+per target level: lock and lock_lost can only alternate until ``lock_timeout`` (a loss after
+it is cannot_lock).
 """
 
 from __future__ import annotations

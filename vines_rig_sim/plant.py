@@ -34,7 +34,7 @@ from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
 from vines_msgs_py.state import PlantState, Samples
 from vines_rig_sim.contact import NOISE, Budget, departure
-from vines_rig_sim.errors import PlantError
+from vines_rig_sim.errors import EventCapError, PlantError
 from vines_rig_sim.flow import check_drive, check_underdamped
 from vines_rig_sim.phases import (
     SCALAR_SAMPLES,
@@ -47,6 +47,7 @@ from vines_rig_sim.phases import (
 )
 
 __all__ = [
+    "EventCapError",
     "ExcitationSegment",
     "ImpactEvent",
     "ImpactPlant",
@@ -59,6 +60,9 @@ __all__ = [
 ]
 
 DEFAULT_MAX_EVENTS = 200_000
+"""Events one :meth:`ImpactPlant.advance_to` call may produce (they are held until popped)."""
+DEFAULT_MAX_RUN_EVENTS = 5_000_000
+"""Events over the plant's whole run (since construction)."""
 DEFAULT_MAX_SEARCH_STEPS = 4_000_000
 CONTACT_TOLERANCE = 4.0 * NOISE
 """A state with b - |q1 - q2| <= this * b counts as touching the wall."""
@@ -69,7 +73,12 @@ def _finite(name: str, value: float) -> float:
 
 
 class ImpactPlant:
-    """The rig: state, excitation queue, event log; :meth:`advance_to` integrates exactly."""
+    """The rig: state, excitation queue, event log; :meth:`advance_to` integrates exactly.
+
+    Hard caps (each a :class:`PlantError`, so that nothing can hang or fill the memory):
+    ``max_events`` over the whole run (:class:`EventCapError`), ``max_events_per_call`` and
+    ``max_search_steps_per_call`` per :meth:`advance_to` call.
+    """
 
     def __init__(
         self,
@@ -77,11 +86,15 @@ class ImpactPlant:
         state: PlantState | None = None,
         t0: float = 0.0,
         *,
+        max_events: int = DEFAULT_MAX_RUN_EVENTS,
         max_events_per_call: int = DEFAULT_MAX_EVENTS,
         max_search_steps_per_call: int = DEFAULT_MAX_SEARCH_STEPS,
     ) -> None:
         check_underdamped(rig.M, rig.c, rig.k)
         self.rig = rig
+        self.max_events = max_events
+        self.event_count = 0
+        """Events recorded since construction (popped or not)."""
         self.max_events_per_call = max_events_per_call
         self.max_search_steps_per_call = max_search_steps_per_call
         state = state if state is not None else PlantState(0.0, 0.0, 0.0, 0.0)
@@ -253,6 +266,9 @@ class ImpactPlant:
 
     def _record(self, event: PlantEvent, budget: Budget) -> None:
         self._events.append(event)
+        self.event_count += 1
+        if self.event_count > self.max_events:
+            raise EventCapError(self.max_events, event.t)
         budget.event(event.t)
 
     def _on_wall(self, state: State, wall: int) -> State:

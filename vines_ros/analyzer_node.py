@@ -4,8 +4,8 @@ Records every vines topic into an MCAP bag (:mod:`vines_ros.recorder`). When
 every publishing node listed in the rig description has sent its ``end`` event and the
 messages they counted have arrived (or :data:`END_GRACE` s after the first ``end``), it
 closes the bag, runs :func:`~vines_decay_analyzer.extraction.extract_backbone` on the
-recorded run, the same code path as ``vines backbone BAG``
-(:class:`~vines_ros.bagio.RunAssembler`), and publishes the report as JSON on
+bag it has just closed, read back by the same code path as ``vines backbone BAG``
+(:func:`~vines_ros.bag.read_run`), and publishes the report as JSON on
 :data:`vines_msgs_py.topics.BACKBONE`. Contract: docs/interfaces.md,
 "Analyzer node contract".
 """
@@ -21,7 +21,7 @@ from rclpy.serialization import deserialize_message
 
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
-from vines_ros.bagio import ANALYSED_TOPICS, RunAssembler
+from vines_ros.bag import read_run
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import AnalyzerSettings
 from vines_ros.qos import qos
@@ -33,6 +33,7 @@ END_GRACE = 5.0
 """Wall seconds after the first ``end`` to wait for the other nodes' ``end`` and for the
 messages still in flight; then the bag is closed anyway (and the report shows the gaps)."""
 CHECK_PERIOD = 0.05
+TOPICS = {t.name: t for t in topics.ALL_TOPICS}
 MESSAGE_CLASSES = {t.name: t.msg_class() for t in topics.ALL_TOPICS}
 
 
@@ -52,22 +53,25 @@ class AnalyzerNode(VinesNode):
         self.method = self.settings.method
         self.recording: RecordingReport | None = None
         self.result: dict[str, Any] | None = None
-        self._raw: list[tuple[str, bytes]] = []
         self._ended: set[str] = set()
         self._description: dict[str, Any] | None = None
         self._end_deadline: float | None = None
         self._result_pub = self.create_publisher(
             topics.BACKBONE.msg_class(), topics.BACKBONE.name, qos(topics.BACKBONE)
         )
-        tapped = (*ANALYSED_TOPICS, topics.PLL_EVENTS.name)
-        self.recorder = Recorder(self, record_dir, tap=self._on_message, tapped=tapped)
+        tapped = (topics.DESCRIPTION.name, topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name)
+        self.recorder = Recorder(
+            self, record_dir, tap=self._on_message, tapped=tapped, accept=self._accepts
+        )
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._check_timer = self.create_timer(CHECK_PERIOD, self._check_end, clock=wall)
 
     # --- messages ---------------------------------------------------------------------
+    def _accepts(self, topic: str, data: bytes) -> bool:
+        """Only the run's own messages are recorded and analysed (the guard counts others)."""
+        return self.guard.accepts_raw(TOPICS[topic], data)
+
     def _on_message(self, topic: str, data: bytes) -> None:
-        if topic != topics.PLL_EVENTS.name:
-            self._raw.append((topic, data))
         try:
             if topic in (topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name):
                 self._on_event(topic, data)
@@ -81,7 +85,7 @@ class AnalyzerNode(VinesNode):
         return deserialize_message(data, MESSAGE_CLASSES[topic])
 
     def _on_event(self, topic: str, data: bytes) -> None:
-        if not topics.is_end_record(data):  # one event per control step: decode only the end
+        if not topics.is_end_record(data, self.guard.run_id):  # decode only the end
             return
         record = topics.decode_record(self._decode(topic, data))
         self.recorder.expect_published(topics.published_counts(record))
@@ -111,12 +115,12 @@ class AnalyzerNode(VinesNode):
         self.finish()
 
     def _analyse(self) -> dict[str, Any]:
+        """The backbone of the bag just closed, read back like ``vines backbone BAG`` does
+        (nothing is kept in memory while recording; the bag is verified on the way)."""
         from vines_decay_analyzer.extraction import extract_backbone
 
-        run = RunAssembler()
         try:
-            for topic, data in self._raw:
-                run.add(topic, self._decode(topic, data))
+            run = read_run(self.recorder.path)
             return extract_backbone(run.decay_data(), self.method).to_json()
         except VinesError as exc:
             self.get_logger().error(f"backbone analysis failed: {exc}")
@@ -140,6 +144,7 @@ class AnalyzerNode(VinesNode):
                 for topic, c in sorted(recording.counts.items())
             },
             "gaps": recording.gaps,
+            "rejected": dict(self.guard.rejected),
             "backbone": self.result,
         }
 

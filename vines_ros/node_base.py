@@ -13,6 +13,7 @@ from rclpy.node import Node
 from vines_experiment.scene import Scene
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import flatten, to_mapping
+from vines_ros.environment import apply_ros_environment
 from vines_ros.parameters import (
     SCENE_PARAMETER,
     check_names,
@@ -22,7 +23,8 @@ from vines_ros.parameters import (
     scene_from,
     settings_from,
 )
-from vines_ros.signals import stop_signals_raise
+from vines_ros.run_guard import RunGuard
+from vines_ros.signals import TEARDOWN, StopSignal, die_with_parent, stop_signals_raise
 from vines_ros.spinning import BATCH_S, make_executor, spin_until
 
 
@@ -51,6 +53,7 @@ class VinesNode(Node):
         except VinesError:
             self.destroy_node()  # nothing half-made stays on the domain
             raise
+        self.guard = RunGuard(self.settings.run_id, warn=self.get_logger().warning)
         self.finished = False
         self.exit_code = 0
 
@@ -95,7 +98,9 @@ class VinesNode(Node):
     def main(cls, argv: list[str] | None = None, executor_kind: str = "events") -> int:
         """The node's process: ``rclpy.init`` with ``--ros-args``, spin with finite timeouts
         until the node is finished, return its exit code. SIGINT/SIGTERM stop it cleanly
-        (exit 0); a bad parameter or argument is one line on stderr and exit code 2."""
+        (the bag is closed) with exit code 128 + the signal's number; a bad parameter or
+        argument is one line on stderr and exit code 2. Started by ``vines run --processes``,
+        the node gets SIGTERM when that process dies (:func:`die_with_parent`)."""
         import rclpy
         from rclpy.executors import ExternalShutdownException
         from rclpy.utilities import remove_ros_args
@@ -110,6 +115,7 @@ class VinesNode(Node):
                 return 0
             if extra:
                 raise VinesError(f"unexpected arguments {extra} (see {prog} --help)")
+            apply_ros_environment()  # loopback only, whoever started us ($ROS_DOMAIN_ID kept)
             rclpy.init(args=argv, context=context)
         except RuntimeError as exc:
             reason = " ".join(str(exc).split(", at ")[0].split())  # without rcl's source paths
@@ -119,6 +125,7 @@ class VinesNode(Node):
             print(f"{prog}: error: {exc}", file=sys.stderr)
             return 2
         with stop_signals_raise():
+            die_with_parent()
             node = None
             executor = make_executor(context, executor_kind)
             try:
@@ -126,16 +133,19 @@ class VinesNode(Node):
                 executor.add_node(node)
                 spin_until(executor, lambda: node.finished or not context.ok(), math.inf, BATCH_S)
                 return int(node.exit_code)
+            except StopSignal as stop:
+                return stop.exit_code  # stopped from outside: clean shutdown below
             except (KeyboardInterrupt, ExternalShutdownException):
-                return 0  # stopped from outside: clean shutdown below
+                return 130
             except VinesError as exc:
                 print(f"{prog}: error: {exc}", file=sys.stderr)
                 return 2
             finally:
-                if node is not None:
-                    node.close()
-                    executor.remove_node(node)
-                    node.destroy_node()
-                executor.shutdown(timeout_sec=1.0)
-                if context.ok():
-                    rclpy.shutdown(context=context)
+                with TEARDOWN:
+                    if node is not None:
+                        node.close()
+                        executor.remove_node(node)
+                        node.destroy_node()
+                    executor.shutdown(timeout_sec=1.0)
+                    if context.ok():
+                        rclpy.shutdown(context=context)

@@ -11,6 +11,7 @@ from vines_msgs_py.checks import bounded_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import setting
 from vines_ros.handshake import parse_wait_for
+from vines_ros.run_guard import RunIdError, check_run_id
 
 MODES = ("lockstep", "realtime")
 
@@ -33,8 +34,15 @@ class RunSettings:
         ("",), "Start-up handshake: '/topic=count' entries (matched subscribers)."
     )
     startup_timeout: float = setting(20.0, "Wall time the handshake may take.", "s")
+    run_id: str = setting(
+        "", "Run id every message carries (empty: the plant draws one, others adopt it)."
+    )
 
     def __post_init__(self) -> None:
+        try:
+            check_run_id(self.run_id)
+        except RunIdError as exc:
+            raise NodeSettingsError(str(exc)) from None
         if self.mode not in MODES:
             raise NodeSettingsError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         _positive("real_time_factor", self.real_time_factor)
@@ -63,12 +71,16 @@ class PlantSettings(RunSettings):
     watchdog_timeout: float = setting(
         0.2, "Realtime: drive off after this long without a command (0: no watchdog).", "s"
     )
+    stall_timeout: float = setting(
+        10.0, "Lock-step: fail when a measurement has had no answer for this long (wall).", "s"
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
         for name in ("late_tolerance", "watchdog_timeout"):
             object.__setattr__(self, name, _positive(name, getattr(self, name), allow_zero=True))
-        object.__setattr__(self, "tick_period", _positive("tick_period", self.tick_period))
+        for name in ("tick_period", "stall_timeout"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
 
 
 @dataclass(frozen=True)

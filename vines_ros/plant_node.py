@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections import deque
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
@@ -32,14 +33,19 @@ from vines_experiment.realtime import CommandWatchdog, TickSchedule, ticks_per_c
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.excitation import ExcitationCommand
+from vines_msgs_py.state_cdr import serialize_states
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import PlantSettings
 from vines_ros.publishing import CountingPublisher, publish_end
 from vines_ros.qos import qos
+from vines_ros.run_guard import new_run_id
 
 FREE_RUN_SLICE_S = 0.02
 """Lock-step without a controller: wall time spent per timer callback before yielding."""
+ROUND_TRIPS_KEPT = 10_000
+"""Lock-step: the round-trip percentiles of the end record cover the last this many steps."""
+STALL_CHECK_PERIOD = 0.5
 
 
 class PlantNodeError(VinesError):
@@ -68,13 +74,17 @@ class PlantNode(VinesNode):
         self.n = 0  # control step whose measurement is published next / was published last
         self.watchdog = CommandWatchdog(settings.watchdog_timeout)
         self.schedule: TickSchedule | None = None
-        self.round_trips: list[float] = []  # lock-step: measurement out -> command in [s]
+        # lock-step: measurement out -> command in [s], the last ROUND_TRIPS_KEPT of them
+        self.round_trips: deque[float] = deque(maxlen=ROUND_TRIPS_KEPT)
+        if self.guard.adopting:  # started by hand: this run's id is drawn here
+            self.guard.run_id = new_run_id()
+            self.get_logger().info(f"run id {self.guard.run_id}")
 
-        self.state_pub = CountingPublisher(self, topics.STATE)
-        self.measurement_pub = CountingPublisher(self, topics.MEASUREMENT)
-        self.events_pub = CountingPublisher(self, topics.PLANT_EVENTS)
-        self.clock_pub = CountingPublisher(self, topics.CLOCK)
-        self.description_pub = CountingPublisher(self, topics.DESCRIPTION)
+        self.state_pub = CountingPublisher(self, topics.STATE, self.guard)
+        self.measurement_pub = CountingPublisher(self, topics.MEASUREMENT, self.guard)
+        self.events_pub = CountingPublisher(self, topics.PLANT_EVENTS, self.guard)
+        self.clock_pub = CountingPublisher(self, topics.CLOCK, self.guard)
+        self.description_pub = CountingPublisher(self, topics.DESCRIPTION, self.guard)
         self._outputs = [
             self.state_pub,
             self.measurement_pub,
@@ -118,6 +128,7 @@ class PlantNode(VinesNode):
             "control_period": self.Tc,
             "t0": self.driver.t0,
             "nodes": ["plant", "pll"] if self.controlled else ["plant"],
+            "run_id": self.guard.run_id,
         }
 
     def _try_start(self) -> None:
@@ -136,6 +147,10 @@ class PlantNode(VinesNode):
             self._start_realtime()
         elif self.controlled:
             self._publish_control_instant()
+            self._last_command_wall = time.monotonic()
+            self._stall_timer = self.create_timer(
+                STALL_CHECK_PERIOD, self._check_stall, clock=self._wall_clock
+            )
         else:
             self._free_timer = self.create_timer(0.0, self._run_free_slice, clock=self._wall_clock)
 
@@ -155,13 +170,29 @@ class PlantNode(VinesNode):
         if self.measurement_pub.wanted:
             self.measurement_pub.publish(topics.encode_state(self._current_sample(t_n)))
 
+    def _check_stall(self) -> None:
+        """Lock-step: the controller must answer within ``stall_timeout`` s of wall time."""
+        silence = time.monotonic() - self._last_command_wall
+        if not self.finished and silence > self.settings.stall_timeout:
+            self.destroy_timer(self._stall_timer)
+            self.fail(
+                f"no command answered the measurement at t = {self.driver.cut_time(self.n):.6f} s "
+                f"for {silence:.1f} s of wall time (stall_timeout): the controller is gone"
+            )
+
     def _on_command(self, msg) -> None:
-        if self.finished:
+        """Apply the run's own well-formed commands; count and drop every other one."""
+        if self.finished or not self.guard.accepts(topics.COMMAND.name, msg):
             return
-        decoded = topics.decode_command(msg)
-        command = ExcitationCommand.checked(
-            decoded.t_control, decoded.drive_state, decoded.segments
-        )
+        try:
+            decoded = topics.decode_command(msg)
+            command = ExcitationCommand.checked(
+                decoded.t_control, decoded.drive_state, decoded.segments
+            )
+        except (ValueError, VinesError) as exc:
+            self.guard.reject(topics.COMMAND.name, f"a malformed command ({exc})")
+            return
+        self._last_command_wall = time.monotonic()
         self.watchdog.feed(self.plant.t)
         if self.mode == "lockstep":
             self.round_trips.append(time.perf_counter() - self._measurement_sent)
@@ -249,6 +280,23 @@ class PlantNode(VinesNode):
         self.events_pub.publish(topics.encode_record("watchdog", fields))
         self._publish_events(self.plant.pop_events())
 
+    def close(self) -> None:
+        """Teardown before the scene's end in real time (a signal, a failure): the drive is
+        switched off at its next zero crossing and the plant advanced to it first, so no
+        drive is left running (a real rig's shaker stops at zero displacement)."""
+        started = self.schedule is not None
+        if self.mode != "realtime" or self.finished or not started:
+            return
+        if self.plant.segment.amplitude != 0.0:
+            rest = self.driver.switch_off(self.plant.t)
+            self.get_logger().warning(
+                f"teardown at t = {self.plant.t:.6f} s: excitation off at t = {rest.t_start:.6f} s"
+            )
+            self._advance(min(rest.t_start, self.driver.t_limit))
+            fields = {"t": self.plant.t, "switch_off": rest.t_start}
+            self.events_pub.publish(topics.encode_record("teardown", fields))
+        self.finished = True
+
     def _publish_late_ticks(self) -> None:
         assert self.schedule is not None
         summary = self.schedule.summary()
@@ -267,25 +315,26 @@ class PlantNode(VinesNode):
         return topics.JointSample(t, state.q1, state.q1_dot, state.q2, state.q2_dot, force)
 
     def _publish_samples(self, interval: Interval) -> None:
+        """The interval's samples, serialized in bulk (:mod:`vines_msgs_py.state_cdr`)."""
         samples = interval.samples
         assert samples is not None
         pending = [ev.segment for ev in interval.events if ev.type == "excitation"]
         segment = interval.segment_before
-        msg = topics.STATE.msg_class()()  # one message, refilled: publish() serializes at once
-        for i in range(len(samples)):
-            t = float(samples.t[i])
+        force = np.empty(len(samples))
+        for i, (t, e) in enumerate(zip(samples.t.tolist(), samples.e.tolist(), strict=True)):
             while pending and pending[0].t_start <= t:
                 segment = pending.pop(0)
-            force = self.driver.base_force(segment, t, float(samples.e[i]))
-            sample = topics.JointSample(
-                t,
-                float(samples.q1[i]),
-                float(samples.q1_dot[i]),
-                float(samples.q2[i]),
-                float(samples.q2_dot[i]),
-                force,
-            )
-            self.state_pub.publish(topics.encode_state(sample, msg))
+            force[i] = self.driver.base_force(segment, t, e)
+        for data in serialize_states(
+            self.guard.run_id,
+            samples.t,
+            samples.q1,
+            samples.q1_dot,
+            samples.q2,
+            samples.q2_dot,
+            force,
+        ):
+            self.state_pub.publish_serialized(data)
 
     def _publish_samples_up_to(self, t: float) -> None:
         if self.driver.skip_samples_to(t) and self.state_pub.wanted:
@@ -300,6 +349,8 @@ class PlantNode(VinesNode):
         self.get_logger().info(
             f"scene ended at t = {self.plant.t:.6f} s ({self.stop_reason or 'duration'})"
         )
+        if hasattr(self, "_stall_timer"):
+            self.destroy_timer(self._stall_timer)
         extra = {"wall_time_s": self.wall_time_s, "control_steps": float(self.n + 1)}
         if self.mode == "lockstep" and self.round_trips:
             extra["round_trip_p50"] = float(np.percentile(self.round_trips, 50))

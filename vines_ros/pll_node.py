@@ -42,10 +42,10 @@ class PLLNode(VinesNode):
         self._events_sent = 0
         self._events_sent_this_step = False
         self._steps = 0
-        self.command = CountingPublisher(self, topics.COMMAND)
-        self.events = CountingPublisher(self, topics.PLL_EVENTS)
-        self.loop_record = CountingPublisher(self, topics.PLL_LOOP)
-        self.status = CountingPublisher(self, topics.PLL_STATUS)
+        self.command = CountingPublisher(self, topics.COMMAND, self.guard)
+        self.events = CountingPublisher(self, topics.PLL_EVENTS, self.guard)
+        self.loop_record = CountingPublisher(self, topics.PLL_LOOP, self.guard)
+        self.status = CountingPublisher(self, topics.PLL_STATUS, self.guard)
         self._outputs = [self.command, self.events, self.loop_record, self.status]
         self._gate = StartupGate(
             self._outputs, self.settings.wait_counts(), self.settings.startup_timeout
@@ -59,6 +59,13 @@ class PLLNode(VinesNode):
             raw=True,
         )
         self._measurement_sub = None
+        if self.guard.adopting:  # started by hand: the rig description names the run
+            self.create_subscription(
+                topics.DESCRIPTION.msg_class(),
+                topics.DESCRIPTION.name,
+                lambda msg: self.guard.accepts(topics.DESCRIPTION.name, msg),
+                qos(topics.DESCRIPTION),
+            )
         # a wall-clock timer: in sim time /clock only starts once the plant has started
         self._gate_timer = self.create_timer(
             0.01, self._try_open_gate, clock=Clock(clock_type=ClockType.STEADY_TIME)
@@ -78,9 +85,16 @@ class PLLNode(VinesNode):
 
     # --- one control step per measurement ---
     def _on_measurement(self, msg) -> None:
-        sample = topics.decode_state(msg)
-        n, _ = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
-        state = PlantState(sample.q1, sample.q1_dot, sample.q2, sample.q2_dot)
+        """One control step for each of the run's own measurements; others are counted."""
+        if self.finished or not self.guard.accepts(topics.MEASUREMENT.name, msg):
+            return
+        try:
+            sample = topics.decode_state(msg)
+            n, _ = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
+            state = PlantState(sample.q1, sample.q1_dot, sample.q2, sample.q2_dot)
+        except (ValueError, IndexError) as exc:
+            self.guard.reject(topics.MEASUREMENT.name, f"a malformed measurement ({exc})")
+            return
         command = self.controller.command(n, state)
         self.command.publish(
             topics.encode_command(command.t_control, command.segments, command.drive_state)
@@ -111,7 +125,9 @@ class PLLNode(VinesNode):
 
     # --- end of run: answer the plant's end with ours ---
     def _on_plant_event(self, serialized: bytes) -> None:
-        if self.finished or not topics.is_end_record(serialized):
+        if self.finished or not self.guard.accepts_raw(topics.PLANT_EVENTS, serialized):
+            return
+        if not topics.is_end_record(serialized, self.guard.run_id):
             return
         self._publish_status(self.pll.status())
         publish_end(self.events, self._outputs, self.pll.t)

@@ -11,11 +11,13 @@ class CountingPublisher:
     """A publisher for one :class:`vines_msgs_py.topics.Topic` that counts what it sent.
 
     ``wanted`` tells whether anybody is subscribed: nodes build and serialize a message
-    only when it is (nothing serializes samples nobody subscribed to).
+    only when it is (nothing serializes samples nobody subscribed to). Every message gets the
+    run id of ``guard`` (:func:`vines_msgs_py.topics.tag_run`).
     """
 
-    def __init__(self, node, topic) -> None:
+    def __init__(self, node, topic, guard) -> None:
         self.topic = topic
+        self.guard = guard
         self.publisher = node.create_publisher(topic.msg_class(), topic.name, qos(topic))
         self.count = 0
 
@@ -24,7 +26,12 @@ class CountingPublisher:
         return self.publisher.get_subscription_count() > 0
 
     def publish(self, msg) -> None:
-        self.publisher.publish(msg)
+        self.publisher.publish(topics.tag_run(msg, self.guard.run_id))
+        self.count += 1
+
+    def publish_serialized(self, data: bytes) -> None:
+        """Publish CDR bytes that already carry the run id (e.g. ``state_cdr``)."""
+        self.publisher.publish(data)
         self.count += 1
 
     def wait_acked(self, timeout: float) -> bool:
@@ -36,12 +43,14 @@ class CountingPublisher:
 def publish_end(
     events: CountingPublisher, publishers, t: float, extra=None, ack_timeout: float = 2.0
 ) -> bool:
-    """Publish the node's ``end`` event (time ``t``, ``extra`` fields, per-topic counts), then
-    wait (finite) until every reliable publisher's data is acknowledged. Returns whether all
-    were (a subscriber that died without unmatching makes this wait the full timeout)."""
+    """Publish the node's ``end`` event (time ``t``, ``extra`` fields, per-topic counts of
+    what it published and of the foreign or malformed messages it rejected), then wait
+    (finite) until every reliable publisher's data is acknowledged. Returns whether all were
+    (a subscriber that died without unmatching makes this wait the full timeout)."""
 
     counts = {pub.topic.name: pub.count for pub in publishers if pub is not events}
     counts[events.topic.name] = events.count + 1  # the end event itself
-    fields = {"t": t, **(extra or {}), **topics.end_fields(counts)}
+    rejected = events.guard.rejected_fields()
+    fields = {"t": t, **(extra or {}), **topics.end_fields(counts), **rejected}
     events.publish(topics.encode_record(topics.END_EVENT, fields))
     return all(pub.wait_acked(ack_timeout) for pub in publishers)

@@ -4,8 +4,17 @@ Every vines topic (``vines_msgs_py.topics.ALL_TOPICS``, ``/clock`` included) is 
 with ``raw=True`` when the recorder is created, i.e. before the plant's start-up handshake
 lets it publish (docs/interfaces.md); the rig description is transient-local and reaches
 the recorder whenever it joins. The serialized CDR bytes go to
-:class:`~vines_ros.bagio.BagWriter` unchanged, stamped with the node's clock
-(sim time when the node follows ``/clock``).
+:class:`~vines_ros.bag.BagWriter` unchanged.
+
+Log times (docs/recording.md) are the messages' own times, never the time of reception: the
+header stamp of a JointState or DiagnosticArray (the exact sample or status time), the time a
+``/clock`` message carries, and for a message without a time of its own (records, commands,
+the description) the latest of those times seen so far (before the first one: the run's
+``t0`` from the description). The bag's ``custom_data`` names the clock: ``sim`` when the
+node follows ``/clock`` (lock-step, or a real-time factor other than 1: the log times are
+the ROS time of the run), ``plant`` otherwise (plant time, not the wall clock of the nodes).
+``/clock`` itself is counted but not written: it repeats the log times, and ``ros2 bag play
+--clock`` publishes a clock from them.
 
 Loss accounting: every publishing node ends with an ``end`` event that carries how many
 messages it published per topic; :meth:`Recorder.expect_published` takes those counts and
@@ -33,24 +42,82 @@ from rosbags.interfaces import (
 )
 
 from vines_msgs_py import topics
-from vines_msgs_py.topics import Topic
-from vines_ros.bagio import DEFAULT_CHUNK_BYTES, BagWriter
+from vines_msgs_py.cdr import CdrReader
+from vines_msgs_py.topics import NS_PER_S, Topic
+from vines_ros.bag import CDR_VIEWS, DEFAULT_CHUNK_BYTES, LOG_TIME_CLOCK_KEY, BagWriter
 from vines_ros.qos import qos
+from vines_ros.signals import UNINTERRUPTED
 
 DEFAULT_FLUSH_PERIOD = 0.5
 """Wall seconds between forced chunk closes: bounds the loss in time at low message rates."""
 READER_DEPTH = 5000
 """Recorder history depth: Fast DDS keeps at most 5000 unread samples per reader anyway."""
+NOT_WRITTEN = frozenset({topics.CLOCK.name})
+"""Subscribed and counted, not written: ``/clock`` only repeats the log times."""
+STAMPED_TYPES = frozenset(
+    {
+        "sensor_msgs/msg/JointState",  # header.stamp
+        "diagnostic_msgs/msg/DiagnosticArray",  # header.stamp
+        "rosgraph_msgs/msg/Clock",  # clock
+    }
+)
+"""Types whose serialized bytes start with a builtin Time (int32 sec, uint32 nanosec)."""
 
 RawTap = Callable[[str, bytes], None]
+Accept = Callable[[str, bytes], bool]
+
+
+def own_time_ns(data: bytes) -> int | None:
+    """The builtin Time at the start of a stamped message's CDR bytes [ns]; None if there is
+    none that a log time can be (negative, nanoseconds out of range, cut short)."""
+    try:
+        sec, nanosec = CdrReader(data).time()
+    except ValueError:  # not CDR, or cut short
+        return None
+    if sec < 0 or nanosec >= NS_PER_S:
+        return None
+    return sec * NS_PER_S + nanosec
+
+
+def description_t0_ns(data: bytes) -> int | None:
+    """The run's ``t0`` [ns] from the description's CDR bytes (None if it has none)."""
+    try:
+        t0 = topics.decode_description(CDR_VIEWS[topics.DESCRIPTION.type_name](data)).get("t0")
+    except (ValueError, AttributeError):
+        return None
+    return round(t0 * NS_PER_S) if isinstance(t0, int | float) and 0.0 <= t0 < 9e9 else None
+
+
+class LogTimes:
+    """Log times of a bag: each message's own time (see the module docstring).
+
+    Own times are written as they are, so across topics the log times may step back a little
+    (a status stamped t_n that arrives after the samples past t_n); per topic they follow the
+    publisher. Messages without a time of their own get the latest own time seen (before the
+    first: the description's ``t0``), which never decreases."""
+
+    def __init__(self) -> None:
+        self.latest_ns: int | None = None
+        self.t0_ns = 0
+
+    def __call__(self, topic: Topic, data: bytes) -> int:
+        own = own_time_ns(data) if topic.type_name in STAMPED_TYPES else None
+        if own is not None:
+            self.latest_ns = own if self.latest_ns is None else max(self.latest_ns, own)
+            return own
+        if self.latest_ns is None and topic.name == topics.DESCRIPTION.name:
+            self.t0_ns = description_t0_ns(data) or self.t0_ns
+        return self.t0_ns if self.latest_ns is None else self.latest_ns
 
 
 @dataclass
 class TopicCount:
-    """Messages of one topic: received by the recorder, published (from ``end`` events)."""
+    """Messages of one topic: received (accepted) by the recorder, published (from ``end``
+    events), and rejected by the recorder's ``accept`` check (not written)."""
 
     received: int = 0
     published: int | None = None
+    rejected: int = 0
 
     @property
     def missing(self) -> int | None:
@@ -71,15 +138,25 @@ class RecordingReport:
 
     @property
     def total(self) -> int:
-        return sum(c.received for c in self.counts.values())
+        return sum(c.received for t, c in self.counts.items() if t not in NOT_WRITTEN)
+
+    @property
+    def rejected(self) -> int:
+        return sum(c.rejected for c in self.counts.values())
 
     def summary(self) -> str:
-        lines = [f"recorded {self.total} messages into {self.path}"]
+        rejected = f"; {self.rejected} rejected (foreign or malformed)" if self.rejected else ""
+        lines = [f"recorded {self.total} messages into {self.path}{rejected}"]
         for topic, count in sorted(self.counts.items()):
-            if count.received == 0 and count.published is None:
+            if count.received == 0 and count.published is None and count.rejected == 0:
                 continue
             published = "?" if count.published is None else str(count.published)
-            note = f"  ({count.missing} MISSING)" if count.missing else ""
+            notes = [f"{count.missing} MISSING"] if count.missing else []
+            if count.rejected:
+                notes.append(f"{count.rejected} rejected")
+            if topic in NOT_WRITTEN:
+                notes.append("not written: the log times are this clock")
+            note = f"  ({'; '.join(notes)})" if notes else ""
             lines.append(f"  {topic}: {count.received} received / {published} published{note}")
         return "\n".join(lines)
 
@@ -107,9 +184,11 @@ def to_bag_qos(profile: QoSProfile) -> Qos:
 class Recorder:
     """Records the raw messages of ``recorded`` topics into a new bag at ``bag_dir``.
 
-    ``tap(topic, raw_bytes)``, if given, also sees every message of the topics in
-    ``tapped`` (the live analysis reads them without a second subscription).
-    Call :meth:`close` in a ``finally`` (end of scene, SIGINT, SIGTERM).
+    ``accept(topic, raw_bytes)``, if given, decides per message: a message it refuses is not
+    written, not tapped, and counted as ``rejected`` (foreign or malformed). ``tap(topic,
+    raw_bytes)``, if given, also sees every accepted message of the topics in ``tapped``
+    (the live analysis reads them without a second subscription). Call :meth:`close` in a
+    ``finally`` (end of scene, SIGINT, SIGTERM).
     """
 
     def __init__(
@@ -120,13 +199,18 @@ class Recorder:
         *,
         tap: RawTap | None = None,
         tapped: Sequence[str] = (),
+        accept: Accept | None = None,
         chunk_bytes: int = DEFAULT_CHUNK_BYTES,
         flush_period: float = DEFAULT_FLUSH_PERIOD,
     ) -> None:
         self.node = node
-        self.writer = BagWriter(bag_dir, chunk_bytes=chunk_bytes)
+        clock = "sim" if node.get_parameter("use_sim_time").value else "plant"
+        self.writer = BagWriter(
+            bag_dir, chunk_bytes=chunk_bytes, custom_data={LOG_TIME_CLOCK_KEY: clock}
+        )
         self.counts: dict[str, TopicCount] = {}
-        self._last_log_time = 0
+        self._accept = accept
+        self.log_time_ns = LogTimes()
         wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = node.create_timer(flush_period, self.writer.flush, clock=wall)
         try:
@@ -142,19 +226,28 @@ class Recorder:
 
     def _subscribe(self, topic: Topic, tap: RawTap | None) -> None:
         offered = qos(topic)
-        connection = self.writer.add_topic(topic.name, topic.type_name, qos=[to_bag_qos(offered)])
+        written = topic.name not in NOT_WRITTEN
+        connection = (
+            self.writer.add_topic(topic.name, topic.type_name, qos=[to_bag_qos(offered)])
+            if written
+            else None
+        )
         count = self.counts.setdefault(topic.name, TopicCount())
         name = topic.name
 
         def on_message(data: bytes) -> None:
             if self.writer.closed:
                 return
-            log_time = max(self.node.get_clock().now().nanoseconds, self._last_log_time)
-            self._last_log_time = log_time
-            self.writer.write(connection, log_time, data)
-            count.received += 1
-            if tap is not None:
-                tap(name, data)
+            with UNINTERRUPTED:  # the message is written, counted and tapped, or not at all
+                if self._accept is not None and not self._accept(name, data):
+                    count.rejected += 1
+                    return
+                log_time = self.log_time_ns(topic, data)
+                if connection is not None:
+                    self.writer.write(connection, log_time, data)
+                count.received += 1
+                if tap is not None:
+                    tap(name, data)
 
         reader_qos = QoSProfile(
             depth=max(offered.depth, READER_DEPTH),

@@ -1,10 +1,12 @@
-"""``vines bag salvage``: recover every complete record of a bag whose writer was killed.
+"""``vines bag salvage``: copy every intact chunk of a damaged or unfinished bag into a new one.
 
 A SIGKILLed writer leaves an MCAP file without summary and footer (and no metadata.yaml), so
-seeking readers refuse it. mcap's non-seeking ``StreamReader`` reads the records in file
-order; every complete chunk yields its schemas, channels and messages, and reading stops at
-the first truncated record (the chunk being written when the process died). The recovered
-messages are rewritten, bytes unchanged and in stream order, into a new valid bag.
+readers refuse it; a damaged disk can leave a chunk whose bytes no longer match its CRC.
+:func:`~vines_ros.bag.scan_mcap` reads the file(s) in file order and hands over the
+messages of every chunk that decodes and passes its CRC; they are rewritten, bytes and log
+times unchanged and in file order, into a new, closed bag. The report names everything that
+was not copied: each skipped chunk (offset, log times, the messages it appears to hold) and
+the torn tail (its bytes, and the messages readable in it), never silently.
 """
 
 from __future__ import annotations
@@ -13,22 +15,47 @@ import struct
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-from vines_ros.bagio import MCAP_MAGIC, BagError, BagWriter, mcap_files
+from vines_ros.bag import (
+    BagError,
+    BagTopic,
+    BagWriter,
+    McapChannel,
+    McapScan,
+    bag_files,
+    scan_mcap,
+)
+from vines_ros.bag.layout import CUSTOM_DATA_RECORD, QOS_KEY, TYPE_HASH_KEY
+from vines_ros.bag.mcap_records import (
+    CHANNEL,
+    CHUNK,
+    MESSAGE,
+    MESSAGE_INDEX,
+    OPCODES,
+    RECORD_HEAD,
+    RECORD_HEAD_STRUCT,
+)
+from vines_ros.bag.scan import seconds_text
 
-if TYPE_CHECKING:
-    from rosbags.interfaces import Connection
 
-QOS_METADATA_KEY = "offered_qos_profiles"
+def _counts(counts: Counter[str]) -> str:
+    return ", ".join(f"{topic} {n}" for topic, n in sorted(counts.items())) or "none"
 
 
 @dataclass
 class SalvageReport:
-    """What :func:`salvage_bag` recovered."""
+    """What :func:`salvage_bag` recovered, and everything it did not."""
 
     output: Path
     messages: Counter[str] = field(default_factory=Counter)
+    """Recovered messages per topic."""
+    dropped: list[str] = field(default_factory=list)
+    """One line per part of the input that was not copied (a chunk, the torn tail)."""
+    dropped_messages: Counter[str] = field(default_factory=Counter)
+    """Messages per topic in what was dropped: by a skipped chunk's message index, else
+    those readable in it (then a lower bound)."""
+    notes: list[str] = field(default_factory=list)
+    """Damage that cost no message (an index, the summary) and unverified copies."""
     unclosed_files: list[str] = field(default_factory=list)
 
     @property
@@ -38,87 +65,169 @@ class SalvageReport:
     def summary(self) -> str:
         lines = [f"recovered {self.total} messages into {self.output}"]
         lines += [f"  {topic}: {count}" for topic, count in sorted(self.messages.items())]
+        if self.dropped:
+            held = sum(self.dropped_messages.values())
+            what = f", holding at least {held} messages ({_counts(self.dropped_messages)})"
+            lines.append(f"dropped {len(self.dropped)} part(s){what if held else ''}:")
+            lines += [f"  {line}" for line in self.dropped]
+        else:
+            lines.append("dropped: nothing (every chunk was intact)")
         if self.unclosed_files:
-            unclosed = ", ".join(sorted(self.unclosed_files))
-            lines.append(f"  no footer (the unwritten tail is lost): {unclosed}")
+            lines.append(
+                f"  {', '.join(sorted(self.unclosed_files))} never closed: what the writer "
+                "still held in memory (at most one chunk, docs/recording.md) was never written"
+            )
+        lines += [f"note: {note}" for note in self.notes]
         return "\n".join(lines)
 
 
-def _input_files(broken: Path) -> list[Path]:
-    if not broken.exists():
-        raise BagError(f"no such bag: {broken}")
-    files = mcap_files(broken) if broken.is_dir() else [broken]
-    if not files:
-        raise BagError(f"{broken} holds no .mcap file to salvage")
-    for file in files:
-        with file.open("rb") as stream:
-            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise BagError(f"{file} is not an MCAP file (no MCAP magic at its start)")
-    return files
+def _partial_chunk(data: bytes, channels: dict[int, McapChannel]) -> tuple[str, Counter[str]]:
+    """What the start of a torn chunk record shows: its log times and the messages whose
+    records are whole in the part that decompresses (nothing of it is verifiable)."""
+    fixed = RECORD_HEAD + 32  # start and end time, size, CRC, compression name length
+    if len(data) < fixed:
+        return "", Counter()
+    start, end, _, _, name_length = struct.unpack_from("<QQQII", data, RECORD_HEAD)
+    compression = data[fixed : fixed + name_length].decode("utf-8", "replace")
+    body = data[fixed + name_length + 8 :]
+    times = f" (log times {seconds_text(start)}-{seconds_text(end)} s)"
+    try:
+        if compression == "zstd":
+            import zstandard
+
+            records = zstandard.ZstdDecompressor().decompressobj().decompress(body)
+        elif compression == "":
+            records = body
+        else:
+            return times, Counter()
+    except Exception:  # zstandard.ZstdError: the readable part ends in garbage
+        return times, Counter()
+    topics = {cid: c.topic for cid, c in channels.items()}
+    found: Counter[str] = Counter()
+    pos = 0
+    while pos + RECORD_HEAD <= len(records):
+        opcode, length = RECORD_HEAD_STRUCT.unpack_from(records, pos)
+        if pos + RECORD_HEAD + length > len(records):
+            break
+        body_at = pos + RECORD_HEAD
+        if opcode == CHANNEL and length >= 8:  # a channel: id, schema id, topic
+            channel_id, _, size = struct.unpack_from("<HHI", records, body_at)
+            topic = records[body_at + 8 : body_at + 8 + size].decode("utf-8", "replace")
+            topics[channel_id] = topic
+        elif opcode == MESSAGE and length >= 2:
+            (channel_id,) = struct.unpack_from("<H", records, body_at)
+            found[topics.get(channel_id, f"channel {channel_id}")] += 1
+        pos = body_at + length
+    return times, found
 
 
-def _copy_stream(
-    source: Path,
-    writer: BagWriter,
-    topics: dict[tuple[str, str], Connection],
-    report: SalvageReport,
-) -> None:
-    """Copy the complete records of one MCAP file; stop at the first incomplete one."""
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-    from rosbags.rosbag2.metadata import parse_qos
-    from zstandard import ZstdError
-
-    # A torn record: mcap's short reads surface as EndOfFile (McapError), struct.error on a
-    # cut length field, or ZstdError on a cut compressed chunk. A chunk's records are yielded
-    # only once the whole chunk decoded, so what was copied before the error is complete.
-    torn = (McapError, EOFError, ValueError, struct.error, ZstdError)
-
-    schemas: dict[int, Schema] = {}
-    connections: dict[int, Connection] = {}
+def _torn_tail(source: Path, scan: McapScan, report: SalvageReport) -> None:
+    """Describe the bytes after the last whole record of a file that has no footer."""
+    size = scan.size - scan.intact_end
+    if size == 0:
+        return
     with source.open("rb") as stream:
-        try:
-            for record in StreamReader(stream).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel) and record.id not in connections:
-                    schema = schemas[record.schema_id]
-                    key = (record.topic, schema.name)
-                    if key not in topics:
-                        qos_text = record.metadata.get(QOS_METADATA_KEY, "")
-                        topics[key] = writer.add_topic(
-                            record.topic,
-                            schema.name,
-                            qos=parse_qos(qos_text) if qos_text else (),
-                            msgdef=schema.data.decode(),
-                        )
-                    connections[record.id] = topics[key]
-                elif isinstance(record, Message) and record.channel_id in connections:
-                    connection = connections[record.channel_id]
-                    writer.write(connection, record.log_time, record.data)
-                    report.messages[connection.topic] += 1
-        except torn:
-            report.unclosed_files.append(source.name)
+        stream.seek(scan.intact_end)
+        tail = stream.read()
+    what, found = "unreadable bytes", Counter[str]()
+    if scan.torn and tail and tail[0] in OPCODES:
+        what = f"an incomplete {OPCODES[tail[0]]} record"
+        if tail[0] == MESSAGE_INDEX:
+            what += " (its chunk was recovered: no message lost)"
+        elif tail[0] == CHUNK:
+            times, found = _partial_chunk(tail, scan.channels)
+            unread = "" if found else "; its messages cannot be read (a cut compressed block)"
+            what = f"the chunk being written{times}{unread}"
+    elif scan.problems:
+        what += f" ({scan.problems[-1]})"
+    readable = (
+        f", {sum(found.values())} messages readable in it ({_counts(found)})" if found else ""
+    )
+    report.dropped.append(
+        f"{source.name}: torn tail of {size} bytes from offset {scan.intact_end}: {what}{readable}"
+    )
+    report.dropped_messages.update(found)
+
+
+def _copy_file(source: Path, writer: BagWriter, report: SalvageReport) -> McapScan:
+    """Copy the intact chunks of one MCAP file (what was left behind: the scan says)."""
+    from rosbags.rosbag2.errors import ReaderError
+    from rosbags.rosbag2.metadata import parse_qos
+
+    outputs: dict[int, BagTopic] = {}
+
+    def copy(channel: McapChannel, log_time: int, data: bytes) -> None:
+        topic = outputs.get(channel.id)
+        if topic is None:
+            try:
+                qos = parse_qos(channel.metadata.get(QOS_KEY, ""))
+            except ReaderError:
+                qos = []
+                report.notes.append(f"{channel.topic}: unreadable offered QoS, not copied")
+            schema = channel.schema
+            topic = writer.add_topic(
+                channel.topic,
+                channel.msgtype,
+                qos=qos,
+                msgdef=schema.data.decode("utf-8", "replace") if schema is not None else "",
+                type_hash=channel.metadata.get(TYPE_HASH_KEY, ""),
+            )
+            outputs[channel.id] = topic
+        writer.write(topic, log_time, data)
+        report.messages[channel.topic] += 1
+
+    return scan_mcap(source, copy)
+
+
+def _report_scan(source: Path, scan: McapScan, report: SalvageReport) -> None:
+    """Name every chunk the scan skipped, the torn tail and damage that cost nothing."""
+    for chunk in scan.chunks:
+        if chunk.problem:
+            if chunk.indexed:
+                held = f"; it held {_counts(chunk.indexed)} (its message index)"
+            elif chunk.messages:
+                held = f"; readable in it: {_counts(chunk.messages)}"
+            else:
+                held = ""
+            report.dropped.append(
+                f"{source.name}: chunk {chunk.index} at offset {chunk.offset} ({chunk.length} "
+                f"bytes, log times {seconds_text(chunk.start_ns)}-{seconds_text(chunk.end_ns)} s) "
+                f"skipped: {chunk.problem}{held}"
+            )
+            report.dropped_messages.update(chunk.indexed or chunk.messages)
+    unverified = sum(1 for c in scan.chunks if c.crc == "none")
+    if unverified:
+        report.notes.append(f"{source.name}: {unverified} chunk(s) have no CRC: copied unverified")
+    if not scan.footer:
+        report.unclosed_files.append(source.name)
+        _torn_tail(source, scan, report)
+        return
+    skipped = [f"chunk {c.index} at offset {c.offset}" for c in scan.chunks if c.problem]
+    consequence = "" if skipped else " (no message lost)"  # else: the skipped chunks explain it
+    for problem in scan.problems:
+        if not any(problem.startswith(prefix) for prefix in skipped):
+            report.notes.append(f"{source.name}: {problem}{consequence}")
 
 
 def salvage_bag(broken: str | Path, output: str | Path) -> SalvageReport:
-    """Rewrite the complete records of ``broken`` (bag directory or ``.mcap``) into ``output``.
+    """Rewrite the intact chunks of ``broken`` (bag directory or ``.mcap``) into ``output``.
 
     ``output`` must not exist. Raises :class:`BagError` if there is nothing to salvage.
     """
-    broken, output = Path(broken), Path(output)
-    files = _input_files(broken)
+    bag = bag_files(broken)
+    output = Path(output)
     if output.exists():
         raise BagError(f"output {output} exists already; choose a new directory")
     report = SalvageReport(output=output)
-    topics: dict[tuple[str, str], Connection] = {}
     with BagWriter(output) as writer:
-        for source in files:
-            _copy_stream(source, writer, topics, report)
+        for source in bag.files:
+            scan = _copy_file(source, writer, report)
+            _report_scan(source, scan, report)
+            writer.custom_data.update(scan.metadata.get(CUSTOM_DATA_RECORD, {}))
     if report.total == 0:
+        lost = f" ({report.dropped[0]})" if report.dropped else ""
         raise BagError(
-            f"no complete message in {broken}: the recorder died before its first chunk "
-            f"was written; an empty bag was left in {output}"
+            f"no intact message in {broken}{lost}: the recorder died before its first chunk "
+            f"was written, or every chunk is damaged; an empty bag was left in {output}"
         )
     return report

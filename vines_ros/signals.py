@@ -12,6 +12,8 @@ the stop is raised within one spin timeout.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -64,6 +66,23 @@ UNINTERRUPTED = _Uninterrupted()
 """``with UNINTERRUPTED:`` around writes that a signal must not cut (main thread only)."""
 
 
+class _Shielded:
+    """Context manager for a teardown: stop signals are held inside and dropped at the end
+    (the process is stopping anyway; a second Ctrl-C must not cut the teardown short)."""
+
+    def __enter__(self) -> None:
+        UNINTERRUPTED.depth += 1
+
+    def __exit__(self, *exc_info: object) -> None:
+        UNINTERRUPTED.depth -= 1
+        if UNINTERRUPTED.depth == 0:
+            UNINTERRUPTED.pending = None
+
+
+TEARDOWN = _Shielded()
+"""``with TEARDOWN:`` around closing nodes: repeated stop signals do not interrupt it."""
+
+
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """Within the block, SIGINT and SIGTERM raise :class:`StopSignal` in the main thread
@@ -78,3 +97,25 @@ def stop_signals_raise() -> Iterator[None]:
     finally:
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+
+
+PARENT_PID_VARIABLE = "VINES_PARENT_PID"
+"""Set by ``vines run --processes`` for its children: the pid they must not outlive."""
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """If started by a vines run (``$VINES_PARENT_PID``), get SIGTERM when that process dies.
+
+    Linux's ``prctl(PR_SET_PDEATHSIG)``; a parent that died before the call is caught by
+    comparing ``getppid()``. Elsewhere (no prctl) nothing happens."""
+    parent = os.environ.get(PARENT_PID_VARIABLE, "")
+    if not parent.isdigit():
+        return
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != int(parent):
+        os.kill(os.getpid(), signal.SIGTERM)

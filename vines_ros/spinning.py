@@ -37,10 +37,13 @@ def spin_until(executor, done, timeout: float, batch: float | None = None) -> bo
     ``batch`` (s): the executor runs natively for up to ``batch`` s between checks (an
     EventsExecutor then pays one Python round trip per batch, not per callback: several
     times faster for a busy loop). Never blocks longer than ``SPIN_TIMEOUT_S`` or ``batch``
-    in one native call. Returns ``done()``.
+    in one native call. Returns ``done()``. A stop signal is raised between spins, never
+    inside a callback (:data:`vines_ros.signals.UNINTERRUPTED`).
     """
 
     from rclpy.task import Future
+
+    from vines_ros.signals import UNINTERRUPTED
 
     never = Future()
     deadline = time.monotonic() + timeout
@@ -48,8 +51,9 @@ def spin_until(executor, done, timeout: float, batch: float | None = None) -> bo
         remaining = deadline - time.monotonic()
         if remaining <= 0.0:
             return bool(done())
-        if batch is None:
-            executor.spin_once(timeout_sec=min(SPIN_TIMEOUT_S, remaining))
-        else:
-            executor.spin_until_future_complete(never, timeout_sec=min(batch, remaining))
+        with UNINTERRUPTED:
+            if batch is None:
+                executor.spin_once(timeout_sec=min(SPIN_TIMEOUT_S, remaining))
+            else:
+                executor.spin_until_future_complete(never, timeout_sec=min(batch, remaining))
     return True

@@ -288,6 +288,8 @@ def equilibria(R: float, lam: float, G: float, sigma: float) -> list[dict[str, f
     for B in sorted(roots):
         C2 = float(sim_C2(B, R))
         root = math.sqrt(C2)
+        if root == 0.0:  # R = 0 at B = 2/pi: C~ = 0, no amplitude and no phase gamma
+            continue
         sin_g = -(lam * C2 + 4.0 / PI * R * B**2) / (G * root)
         cos_g = (4.0 / PI * B * (1.0 - PI * B / 2.0) - 2.0 * sigma * C2) / (G * root)
         gamma = math.atan2(sin_g, cos_g)

@@ -10,8 +10,15 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from vines_msgs_py.checks import bounded_number
 from vines_msgs_py.errors import VinesError
-from vines_msgs_py.params import EPSILON_SMALL_LIMIT, TABLE1, ParameterError, RigParameters
+from vines_msgs_py.params import (
+    EPSILON_SMALL_LIMIT,
+    RANGES,
+    TABLE1,
+    ParameterError,
+    RigParameters,
+)
 from vines_theory import closed_form as theory
 
 
@@ -50,11 +57,21 @@ class DesignResult:
         return asdict(self)
 
 
+Q1_RANGE = RANGES["b"]
+"""Allowed range of q1_min and q1_max [m]: that of the cavity b they design (b is a multiple
+of them), which keeps the ratio, hence R_opt and C2_min, far from underflow."""
+
+
 def _positive(name: str, value: float) -> float:
     value = float(value)
     if not math.isfinite(value) or value <= 0.0:
         raise DesignError(f"{name} must be a finite number > 0, got {value}")
     return value
+
+
+def _amplitude(name: str, value: float) -> float:
+    value = _positive(name, value)
+    return bounded_number(name, value, DesignError, Q1_RANGE[0], maximum=Q1_RANGE[1], unit="m")
 
 
 def design_nes(
@@ -71,8 +88,10 @@ def design_nes(
     then the single value q1_min/sqrt(C̃_min) and ``b_degenerate`` is set. Passing ``R`` < R_opt
     instead gives a non-empty b interval. Step 3: ε from (121)/(122), m = ε M (123).
     """
-    q1_max, q1_min = _positive("q1_max", q1_max), _positive("q1_min", q1_min)
+    q1_max, q1_min = _amplitude("q1_max", q1_max), _amplitude("q1_min", q1_min)
     damping = _positive("damping", damping)
+    if damping >= 1.0:  # a damping ratio of 1 is critical: nothing left to oscillate
+        raise DesignError(f"damping must be a ratio below 1 (critical damping), got {damping}")
     try:
         lo = RigParameters(M=rig_lo[0], c=rig_lo[1], k=rig_lo[2])
     except ParameterError as exc:

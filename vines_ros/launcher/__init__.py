@@ -13,13 +13,14 @@ report. Start-up handshake, topics and the analyzer's contract: docs/interfaces.
 
 from vines_ros.launcher.in_process import run_in_process
 from vines_ros.launcher.monitor import RunResult, RunStatusLine, make_monitor
-from vines_ros.launcher.plan import NODE_CLASSES, START_ORDER, RunError, RunPlan
+from vines_ros.launcher.plan import NODE_CLASSES, START_ORDER, RunError, RunFailedError, RunPlan
 from vines_ros.launcher.processes import node_command, run_processes
 
 __all__ = [
     "NODE_CLASSES",
     "START_ORDER",
     "RunError",
+    "RunFailedError",
     "RunPlan",
     "RunResult",
     "RunStatusLine",

@@ -7,24 +7,37 @@ import json
 import math
 import sys
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
 from vines_msgs_py import topics
 from vines_ros.launcher.plan import RunPlan
 from vines_ros.qos import qos
 
+EVENTS_KEPT = 100_000
+"""Impact and excitation records the run monitor keeps per node; later ones are only counted
+(bounded memory). Records of every other kind are few and all kept."""
+FREQUENT_KINDS = frozenset({"impact", "excitation"})
+
 
 # --- what the run saw --------------------------------------------------------------------
 @dataclass
 class RunResult:
-    """Every event record the run monitor received, the last PLL status, the end records."""
+    """The event records the run monitor received (of impacts and excitation segments the
+    first :data:`EVENTS_KEPT` per node; every one counted by kind), the last PLL status, the
+    end records."""
 
     plant_events: list[topics.Record] = field(default_factory=list)
     pll_events: list[topics.Record] = field(default_factory=list)
+    event_counts: Counter[str] = field(default_factory=Counter)
+    """Event records per kind, of every node (all of them, kept or not)."""
     ends: dict[str, topics.Record] = field(default_factory=dict)
     status: topics.Status | None = None
+    rejected: dict[str, int] = field(default_factory=dict)
+    """Foreign or malformed messages per topic, as counted by the run monitor."""
     wall_time_s: float = 0.0
-    interrupted: bool = False
+    stop_signal: int | None = None
+    """The signal (SIGINT, SIGTERM) that interrupted the run, if one did."""
     analyzer_summary: dict | None = None
 
     def plant(self, kind: str) -> list[topics.Record]:
@@ -44,13 +57,28 @@ class RunResult:
         end = self.ends.get("plant")
         return end.fields["wall_time_s"] if end else math.nan
 
+    @property
+    def interrupted(self) -> bool:
+        return self.stop_signal is not None
+
+    def rejected_by_node(self) -> dict[str, dict[str, int]]:
+        """Foreign or malformed messages each node dropped, per topic (from the ``end``
+        records' ``rejected.<topic>`` fields; ``monitor``: the run monitor's own count)."""
+        prefix = "rejected."
+        counts = {
+            node: {k[len(prefix) :]: int(v) for k, v in end.fields.items() if k.startswith(prefix)}
+            for node, end in self.ends.items()
+        }
+        counts["monitor"] = dict(self.rejected)
+        return {node: c for node, c in counts.items() if c}
+
     def summary(self) -> dict:
         lock, release, cannot = self.pll("lock"), self.pll("release"), self.pll("cannot_lock")
-        late, watchdog = self.plant("late_ticks"), self.plant("watchdog")
+        late, watchdog = self.plant("late_ticks"), self.plant("watchdog")  # one each at most
         wall = self.plant_wall_time_s
         rtf = self.sim_time_s / wall if wall > 0.0 else None
         return {
-            "impacts": len(self.plant("impact")),
+            "impacts": self.event_counts["impact"],
             "lock_time": lock.fields["t"] if lock else None,
             "sigma_c_at_lock": lock.fields["sigma_c"] if lock else None,
             "release_time": release.fields["t"] if release else None,
@@ -63,6 +91,7 @@ class RunResult:
             "total_wall_time_s": self.wall_time_s,
             "real_time_factor": rtf,
             "interrupted": self.interrupted,
+            "rejected": self.rejected_by_node(),
             "analyzer": self.analyzer_summary,
         }
 
@@ -100,31 +129,52 @@ def make_monitor(
     progress: RunStatusLine | None,
     watch_clock: bool,
     watch_backbone: bool = False,
+    run_id: str = "",
 ):
     """The run monitor node: collects the events, the status (for progress) and, with
-    ``watch_backbone``, the analyzer's live result."""
+    ``watch_backbone``, the analyzer's live result; only run ``run_id``'s messages count
+    (empty: the run named by the first rig description received)."""
     from rclpy.node import Node
 
+    from vines_ros.run_guard import RunGuard
+
     node = Node("vines_run_monitor", context=context)
+    guard = RunGuard(run_id, warn=node.get_logger().warning)
+    result.rejected = guard.rejected  # the same Counter, filled as messages arrive
 
-    def on_plant_event(msg) -> None:
-        record = topics.decode_record(msg)
-        if record.kind == topics.END_EVENT:
-            result.ends["plant"] = record
-        else:
-            result.plant_events.append(record)
+    def decoded(topic: topics.Topic, msg, decode):
+        if not guard.accepts(topic.name, msg):
+            return None
+        try:
+            return decode(msg)
+        except (ValueError, KeyError, IndexError) as exc:
+            guard.reject(topic.name, f"a malformed message ({exc})")
+            return None
 
-    def on_pll_event(msg) -> None:
-        record = topics.decode_record(msg)
-        if record.kind == topics.END_EVENT:
-            result.ends["pll"] = record
-        else:
-            result.pll_events.append(record)
+    def collector(topic: topics.Topic, role: str, events: list[topics.Record]):
+        def on_event(msg) -> None:
+            record = decoded(topic, msg, topics.decode_record)
+            if record is None:
+                return
+            if record.kind == topics.END_EVENT:
+                result.ends[role] = record
+                return
+            result.event_counts[record.kind] += 1
+            if record.kind not in FREQUENT_KINDS or len(events) < EVENTS_KEPT:
+                events.append(record)
+
+        return on_event
+
+    on_plant_event = collector(topics.PLANT_EVENTS, "plant", result.plant_events)
+    on_pll_event = collector(topics.PLL_EVENTS, "pll", result.pll_events)
 
     def on_status(msg) -> None:
-        result.status = topics.decode_status(msg)
+        status = decoded(topics.PLL_STATUS, msg, topics.decode_status)
+        if status is None or "t" not in status.values:
+            return
+        result.status = status
         if progress is not None:
-            progress(result.status.phase, result.status.values["t"])
+            progress(status.phase, status.values["t"])
 
     def on_clock(msg) -> None:
         progress("decaying", topics.stamp_seconds(msg.clock))
@@ -137,6 +187,10 @@ def make_monitor(
         (topics.PLL_EVENTS, on_pll_event),
         (topics.PLL_STATUS, on_status),
     ]
+    if guard.adopting:  # an observer of somebody's run: the rig description names it
+        subscriptions.append(
+            (topics.DESCRIPTION, lambda msg: guard.accepts(topics.DESCRIPTION.name, msg))
+        )
     if watch_clock and progress is not None and progress.enabled:
         subscriptions.append((topics.CLOCK, on_clock))
     if watch_backbone:  # the analyzer runs in its own process: its result comes by topic

@@ -3,13 +3,14 @@ start-up counts of the handshake."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from vines_experiment.scene import Scene
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
 from vines_ros.handshake import format_wait_for
+from vines_ros.run_guard import new_run_id
 
 NODE_CLASSES = {
     "plant": ("vines_ros.plant_node", "PlantNode"),
@@ -24,7 +25,14 @@ START_ORDER = ("analyzer", "pll", "plant")
 
 
 class RunError(VinesError):
-    """A ``vines run`` request cannot be carried out (a node failed, a timeout)."""
+    """A ``vines run`` request that cannot be carried out (exit code 2, e.g. an existing bag
+    directory) or a run that failed (:class:`RunFailedError`)."""
+
+
+class RunFailedError(RunError):
+    """A run that started and failed: a node failed or ended early, a timeout (exit 1)."""
+
+    exit_code = 1
 
 
 @dataclass
@@ -38,6 +46,8 @@ class RunPlan:
     record_dir: Path | None = None
     watchdog_timeout: float | None = None
     startup_timeout: float = 20.0
+    run_id: str = field(default_factory=new_run_id)
+    """Carried by every message of the run; messages without it are dropped and counted."""
 
     @property
     def sim_time(self) -> bool:
@@ -75,6 +85,7 @@ class RunPlan:
             "real_time_factor": self.real_time_factor,
             "startup_timeout": self.startup_timeout,
             "use_sim_time": self.sim_time and role != "plant",  # the plant is the clock
+            "run_id": self.run_id,
         }
         if role in ("plant", "pll"):
             params["wait_for"] = format_wait_for(self.wait_for(role)) or [""]

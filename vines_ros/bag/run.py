@@ -1,0 +1,264 @@
+"""A recorded vines run, ready for the backbone analysis: :class:`RunAssembler` collects the
+decoded messages and checks the samples; :func:`read_run` feeds it from a verified bag,
+decoding the analysed topics straight from their CDR bytes
+(:data:`~vines_ros.bag.cdr_views.CDR_VIEWS`). The live analyzer reads its own bag back the
+same way once it is closed."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from vines_msgs_py import topics
+from vines_msgs_py.excitation import ExcitationSegment
+from vines_msgs_py.params import RigParameters
+from vines_ros.bag.cdr_views import cdr_decoders
+from vines_ros.bag.errors import BagError, NotAVinesRunError
+from vines_ros.bag.mcap_records import McapChannel
+from vines_ros.bag.reading import scan_bag
+from vines_ros.bag.scan import seconds_text
+
+if TYPE_CHECKING:
+    from vines_decay_analyzer.extraction import DecayData
+
+STAMP_RESOLUTION = 1e-9
+"""Header stamps carry integer nanoseconds [s]."""
+GRID_TOLERANCE = 1.5e-9
+"""How far [s] a sample stamp may lie from its grid time t0 + k / sample_rate: the 0.5 ns of
+rounding to a stamp, plus float64 rounding."""
+SAMPLE_FIELDS = topics.JointSample._fields
+
+
+class RunAssembler:
+    """Collects decoded vines messages and builds the :class:`DecayData` of the run.
+
+    Feed it messages as decoded by ``vines_msgs_py.topics`` (rclpy or rosbags objects, or
+    the CDR views of :mod:`vines_ros.bag.cdr_views`): the description, state samples, and
+    plant events (``impact`` and ``excitation``). The base displacement e at the samples is
+    evaluated from the applied excitation segments (exact float64 fields of the
+    ``excitation`` events), the release instant is the start of the zero-amplitude segment
+    that ends the forcing, and G is the last forcing amplitude over eps b (3).
+    :meth:`decay_data` checks the samples (finite, increasing, on the scene's sample grid)
+    and that the run has what an analysis needs.
+    """
+
+    def __init__(self) -> None:
+        self.description: dict[str, Any] | None = None
+        self.samples: list[topics.JointSample] = []
+        self.impacts: list[dict[str, float]] = []
+        self.segments: list[ExcitationSegment] = []
+        self.plant_events = 0
+
+    def add(self, topic: str, msg: Any) -> None:
+        """Decode and keep ``msg`` if it matters for the analysis; :class:`BagError` if it does
+        not follow docs/interfaces.md."""
+        try:
+            self._add(topic, msg)
+        except (ValueError, KeyError, IndexError, TypeError) as exc:  # a decode_* check failed
+            raise BagError(f"a {topic} message does not follow docs/interfaces.md: {exc}") from None
+
+    def _add(self, topic: str, msg: Any) -> None:
+        if topic == topics.DESCRIPTION.name:
+            description = topics.decode_description(msg)
+            if not isinstance(description, dict):
+                raise ValueError("the description is not a JSON object")
+            self.description = description
+        elif topic == topics.STATE.name:
+            self.samples.append(topics.decode_state(msg))
+        elif topic == topics.PLANT_EVENTS.name:
+            self.plant_events += 1
+            record = topics.decode_record(msg)
+            if record.kind not in ("impact", "excitation"):
+                return
+            bad = [name for name, value in record.fields.items() if not math.isfinite(value)]
+            if bad:
+                raise ValueError(f"{record.kind} event field {bad[0]} is not finite")
+            fields = record.fields
+            if record.kind == "impact":
+                self.impacts.append(fields)
+            else:
+                self.segments.append(
+                    ExcitationSegment(*(fields[f"segment.{n}"] for n in topics.SEGMENT_FIELDS))
+                )
+
+    def rig(self) -> RigParameters:
+        if self.description is None or "rig" not in self.description:
+            raise NotAVinesRunError(
+                "no rig description (/vines/rig/description): not a vines recording"
+            )
+        return RigParameters.from_mapping(self.description["rig"])
+
+    def _scene(self, *keys: str) -> Any:
+        """A value of the description's scene (None where a key is absent)."""
+        value: Any = (self.description or {}).get("scene")
+        for key in keys:
+            value = value.get(key) if isinstance(value, dict) else None
+        return value
+
+    def _segments(self) -> list[ExcitationSegment]:
+        return sorted(self.segments, key=lambda seg: seg.t_start)
+
+    def _driven(self) -> bool:
+        """Whether the scene drives the rig (then the bag must hold forcing and a release);
+        the scene schema's default mode is ``free``."""
+        mode = self._scene("excitation", "mode") or "free"
+        return mode == "pll" or (mode == "fixed" and self._scene("excitation", "G") != 0)
+
+    def _release_and_amplitude(self) -> tuple[float | None, float | None]:
+        """(release instant, forcing amplitude before it); (None, None) for a free decay."""
+        segments = self._segments()
+        forced = [i for i, seg in enumerate(segments) if seg.amplitude != 0.0]
+        if not forced:
+            if self._driven():
+                raise NotAVinesRunError(
+                    f"no forcing recorded: the scene drives the rig (excitation.mode "
+                    f"{self._scene('excitation', 'mode')}) but {topics.PLANT_EVENTS.name} "
+                    "holds no excitation event with a non-zero amplitude"
+                )
+            return None, None
+        last = forced[-1]
+        if last == len(segments) - 1:
+            raise NotAVinesRunError(
+                "no release: the excitation is still on at the end of the recording "
+                f"(last segment from t = {segments[last].t_start:.6g} s)"
+            )
+        return segments[last + 1].t_start, segments[last].amplitude
+
+    def base_displacement(self, t: np.ndarray) -> np.ndarray:
+        """e [m] at the sample times ``t`` from the applied excitation segments (0 before)."""
+        segments = self._segments()
+        starts = np.array([seg.t_start for seg in segments])
+        # A sample at a control instant t_n is taken before the segment from t_n applies
+        # (docs/architecture.md); stamps are rounded to 1 ns.
+        which = np.searchsorted(starts, np.asarray(t) - STAMP_RESOLUTION, side="right") - 1
+        return np.array(
+            [segments[i].value(ti) if i >= 0 else 0.0 for i, ti in zip(which, t, strict=True)]
+        )
+
+    def check_samples(self, values: np.ndarray) -> None:
+        """:class:`BagError` naming the first sample (in arrival order) that is not finite,
+        does not follow its predecessor in time, or lies off the scene's sample grid."""
+        where = topics.STATE.name
+        t = values[:, 0]
+        finite = np.isfinite(values)
+        if not finite.all():
+            i, j = np.argwhere(~finite)[0]
+            raise BagError(
+                f"{where}: the sample at t = {t[i]:.9f} s is not finite "
+                f"({SAMPLE_FIELDS[j]} = {values[i, j]})"
+            )
+        back = np.flatnonzero(np.diff(t) <= 0.0)
+        if back.size:
+            i = back[0] + 1
+            raise BagError(
+                f"{where}: the sample at t = {t[i]:.9f} s follows one at "
+                f"t = {t[i - 1]:.9f} s: sample times must increase"
+            )
+        rate, t0 = self._scene("output", "sample_rate"), (self.description or {}).get("t0", 0.0)
+        if not (isinstance(rate, int | float) and rate > 0 and isinstance(t0, int | float)):
+            return  # the description does not say: no grid to check against
+        grid = t0 + np.rint((t - t0) * rate) / rate
+        off = np.flatnonzero(np.abs(t - grid) > GRID_TOLERANCE)
+        if off.size:
+            i = off[0]
+            raise BagError(
+                f"{where}: the sample at t = {t[i]:.9f} s is off the {rate:g} Hz "
+                f"sample grid from t0 = {t0:g} s (nearest grid time "
+                f"{grid[i]:.9f} s)"
+            )
+
+    def decay_data(self) -> DecayData:
+        """The run as :class:`~vines_decay_analyzer.extraction.DecayData`."""
+        from vines_decay_analyzer.extraction import DecayData, Impacts
+
+        rig = self.rig()
+        if self.plant_events == 0:
+            raise NotAVinesRunError(
+                f"no plant events ({topics.PLANT_EVENTS.name}): the excitation, the release "
+                "and the impacts of the run are unknown"
+            )
+        if len(self.samples) < 3:
+            raise NotAVinesRunError(
+                f"only {len(self.samples)} state samples (/vines/plant/state): nothing to analyse"
+            )
+        values = np.array(self.samples, dtype=float)
+        self.check_samples(values)
+        t = values[:, 0]
+        release, amplitude = self._release_and_amplitude()
+        impacts = sorted(self.impacts, key=lambda f: f["t"])
+        return DecayData(
+            rig=rig,
+            t=t,
+            q1=values[:, 1],
+            q1_dot=values[:, 2],
+            q2=values[:, 3],
+            q2_dot=values[:, 4],
+            e=self.base_displacement(t),
+            impacts=Impacts(
+                t=[f["t"] for f in impacts],
+                wall=[f["wall"] for f in impacts],
+                rel_vel_before=[f["rel_vel_before"] for f in impacts],
+                rel_vel_after=[f["rel_vel_after"] for f in impacts],
+            ),
+            release_time=release,
+            G=None if amplitude is None else float(rig.G_from_E(abs(amplitude))),
+        )
+
+
+ANALYSED = {t.name: t for t in (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS)}
+ANALYSED_TOPICS = tuple(ANALYSED)
+
+
+def _check_channel(channel: McapChannel, path: str | Path) -> None:
+    """:class:`NotAVinesRunError` for an analysed topic recorded with another type."""
+    expected = ANALYSED[channel.topic]
+    if channel.msgtype != expected.type_name or channel.message_encoding != "cdr":
+        raise NotAVinesRunError(
+            f"bag {path}: {channel.topic} is recorded as {channel.msgtype or 'no type'} "
+            f"({channel.message_encoding or 'no encoding'}), not {expected.type_name} (cdr): "
+            "not a vines recording"
+        )
+
+
+def read_run(path: str | Path) -> RunAssembler:
+    """Decode the analysed topics of a verified bag; :class:`NotAVinesRunError` if it has
+    none of them or holds one with another message type, :class:`BrokenBagError` for damage.
+
+    Messages are read in file order (the order they arrived at the recorder) and decoded
+    from their CDR bytes by :data:`~vines_ros.bag.cdr_views.CDR_VIEWS`."""
+    run = RunAssembler()
+    checked: set[int] = set()
+    decoders = cdr_decoders()
+
+    def add(channel: McapChannel, log_time: int, data: bytes) -> None:
+        if channel.topic not in ANALYSED:
+            return
+        try:
+            if channel.id not in checked:
+                _check_channel(channel, path)
+                checked.add(channel.id)
+            try:
+                msg = decoders[channel.msgtype](data)
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise BagError(f"a {channel.topic} message does not decode: {exc}") from None
+            run.add(channel.topic, msg)
+        except NotAVinesRunError:
+            raise
+        except BagError as exc:
+            raise BagError(f"bag {path}: {exc} (log time {seconds_text(log_time)} s)") from None
+
+    _, scans = scan_bag(path, add)
+    channels = [c for scan in scans for c in scan.channels.values()]
+    for channel in channels:
+        if channel.topic in ANALYSED:
+            _check_channel(channel, path)
+    if not any(c.topic in ANALYSED for c in channels):
+        found = sorted({c.topic for c in channels}) or ["none"]
+        raise NotAVinesRunError(
+            f"bag {path} has none of the vines topics {', '.join(ANALYSED_TOPICS)} "
+            f"(topics found: {', '.join(found)})"
+        )
+    return run
