@@ -105,7 +105,8 @@ def test_broken_bag_points_to_salvage_and_salvage_repairs_it(capsys, tmp_path):
     written = sum(1 for _ in read_raw_messages(tmp_path / "fixed"))
     assert recovered == written
     assert recovered >= len(FORCED_MESSAGES) // 2  # all but the torn tail of 1/3
-    code, _, err = run_cli(capsys, "backbone", str(tmp_path / "fixed"))
+    with pytest.warns(UserWarning, match="stops before the run's end"):  # the tail is lost
+        code, _, err = run_cli(capsys, "backbone", str(tmp_path / "fixed"))
     assert "no release" in err  # readable again: now the analysis itself answers
 
 

@@ -162,15 +162,21 @@ def watch(ros) -> RunResult:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
-def test_a_node_that_dies_ends_the_run_loudly(ros, sig):
-    """The PLL stopped by a signal mid-run (lock-step: the plant would wait forever): the
-    run ends within seconds, naming it, with exit code 1; nothing is left running."""
+@pytest.mark.parametrize(
+    "role, sig",
+    [("pll", signal.SIGTERM), ("pll", signal.SIGKILL), ("analyzer", signal.SIGTERM)],
+)
+def test_a_node_that_dies_ends_the_run_loudly(ros, tmp_path, role, sig):
+    """A node stopped by a signal mid-run (lock-step: without the PLL the plant would wait
+    forever; without the recorder the data is lost): the run ends within seconds, naming it,
+    with exit code 1; nothing is left running. A recorder stopped early leaves a bag that is
+    intact but says that the run in it is incomplete."""
     result = watch(ros)
-    proc = spawn_run(ros, "--set", "duration=60.0", "--timeout", "120")
+    bag = tmp_path / "bag"
+    proc = spawn_run(ros, "--set", "duration=60.0", "--timeout", "120", "--record", str(bag))
     try:
         assert ros.spin_until(lambda: len(result.plant_events) > 100, 30.0), "never started"
-        os.kill(child_pid(proc.pid, "vines_ros.pll_node"), sig)
+        os.kill(child_pid(proc.pid, f"vines_ros.{role}_node"), sig)
         start = time.monotonic()
         _, err = proc.communicate(timeout=30)
         elapsed = time.monotonic() - start
@@ -185,10 +191,15 @@ def test_a_node_that_dies_ends_the_run_loudly(ros, sig):
     assert proc.returncode == 1, err
     assert "Traceback" not in err, err
     (line,) = [x for x in err.splitlines() if x.startswith("vines run: error:")]
-    assert "pll" in line and "ended before the run did" in line
-    assert signal.Signals(sig).name in err
+    assert role in line and "ended before the run did" in line
+    assert signal.Signals(sig).name in line
     assert elapsed < 15.0
     assert orphans == []
+    if role == "analyzer":
+        from vines_ros.bagcheck import check_bag
+
+        check = check_bag(bag)
+        assert check.intact and check.run_complete is False and not check.good
 
 
 @pytest.mark.slow

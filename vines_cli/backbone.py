@@ -149,4 +149,4 @@ def run_check(args: argparse.Namespace) -> int:
         print()
     else:
         print(format_check(check))
-    return 0 if check.intact else 1
+    return 0 if check.good else 1

@@ -31,6 +31,9 @@ class BagCheck:
     bag: BagFiles
     scans: list[McapScan]
     metadata_problems: list[str] = field(default_factory=list)
+    run_complete: bool | None = None
+    """Whether the plant's ``end`` record is in an intact bag (None: damaged, or not a vines
+    run): a bag closed cleanly by a recorder stopped early is intact but incomplete."""
 
     @property
     def problems(self) -> list[str]:
@@ -40,6 +43,11 @@ class BagCheck:
     @property
     def intact(self) -> bool:
         return not self.problems
+
+    @property
+    def good(self) -> bool:
+        """Intact, and not a vines run cut short."""
+        return self.intact and self.run_complete is not False
 
     @property
     def verified(self) -> bool:
@@ -67,7 +75,21 @@ def check_bag(path: str | Path) -> BagCheck:
     if bag.directory and bag.metadata is None:
         missing = ["no metadata.yaml (the recorder was killed before closing the bag)"]
         return BagCheck(bag, scans, missing)
-    return BagCheck(bag, scans, metadata_problems(bag, scans))
+    check = BagCheck(bag, scans, metadata_problems(bag, scans))
+    if check.intact:
+        check.run_complete = _run_complete(path)
+    return check
+
+
+def _run_complete(path: str | Path) -> bool | None:
+    """Whether the recorded run holds the plant's end record (None: not a vines run)."""
+    from vines_ros.bag import BagError, read_run
+
+    try:
+        run = read_run(path)
+    except BagError:
+        return None
+    return run.plant_ended if run.plant_events else None
 
 
 def _seconds(ns: int) -> float:
@@ -79,6 +101,7 @@ def check_json(check: BagCheck) -> dict[str, Any]:
     return {
         "bag": str(check.bag.shown),
         "intact": check.intact,
+        "run_complete": check.run_complete,
         "verified": check.verified,
         "log_time_clock": check.log_time_clock,
         "files": [
@@ -121,6 +144,8 @@ def check_json(check: BagCheck) -> dict[str, Any]:
 def format_check(check: BagCheck) -> str:
     """The text report of ``vines bag check``."""
     state = "intact" if check.intact else f"DAMAGED ({len(check.problems)} problem(s))"
+    if check.run_complete is False:
+        state += ", but the recorded run is INCOMPLETE"
     lines = [f"bag {check.bag.shown}: {state}"]
     for scan in check.scans:
         lines.append(
@@ -157,6 +182,13 @@ def format_check(check: BagCheck) -> str:
         lines.append(f"metadata.yaml: {agrees}")
     if check.log_time_clock:
         lines.append(f"log times: {check.log_time_clock} clock")
+    if check.run_complete is not None:
+        lines.append(
+            "run: complete (the plant's end record is in the bag)"
+            if check.run_complete
+            else "run: INCOMPLETE: the recording stops before the run's end (no end record of "
+            "the plant; the recorder was stopped early or the bag was salvaged)"
+        )
     if not check.intact:
         lines.append("problems:")
         lines += [f"  {problem}" for problem in check.problems]

@@ -7,6 +7,7 @@ same way once it is closed."""
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,6 +31,10 @@ GRID_TOLERANCE = 1.5e-9
 """How far [s] a sample stamp may lie from its grid time t0 + k / sample_rate: the 0.5 ns of
 rounding to a stamp, plus float64 rounding."""
 SAMPLE_FIELDS = topics.JointSample._fields
+INCOMPLETE_WARNING = (
+    "the recording stops before the run's end (no end record of the plant): the recorder "
+    "was stopped early or the bag was salvaged, so the decay may be cut short"
+)
 
 
 class RunAssembler:
@@ -51,6 +56,8 @@ class RunAssembler:
         self.impacts: list[dict[str, float]] = []
         self.segments: list[ExcitationSegment] = []
         self.plant_events = 0
+        self.plant_ended = False
+        """Whether the plant's ``end`` record is in the recording (the run's own end)."""
 
     def add(self, topic: str, msg: Any) -> None:
         """Decode and keep ``msg`` if it matters for the analysis; :class:`BagError` if it does
@@ -71,6 +78,7 @@ class RunAssembler:
         elif topic == topics.PLANT_EVENTS.name:
             self.plant_events += 1
             record = topics.decode_record(msg)
+            self.plant_ended = self.plant_ended or record.kind == topics.END_EVENT
             if record.kind not in ("impact", "excitation"):
                 return
             bad = [name for name, value in record.fields.items() if not math.isfinite(value)]
@@ -175,6 +183,8 @@ class RunAssembler:
         from vines_decay_analyzer.extraction import DecayData, Impacts
 
         rig = self.rig()
+        if self.plant_events and not self.plant_ended:
+            warnings.warn(INCOMPLETE_WARNING, stacklevel=2)
         if self.plant_events == 0:
             raise NotAVinesRunError(
                 f"no plant events ({topics.PLANT_EVENTS.name}): the excitation, the release "
