@@ -66,6 +66,27 @@ def test_log_times_are_the_sample_times_in_sim_time(recorded):
     assert bag_log_time_clock(bag) == "sim"
 
 
+def test_records_and_commands_are_logged_at_their_own_times(recorded):
+    """An event's log time is its ``t`` field, a command's its ``t_control`` (to 1 ns)."""
+    bag, _ = recorded
+    reader = open_bag(bag)
+    checked = 0
+    try:
+        for connection, log_time, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            if connection.topic in (topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name):
+                t = topics.decode_record(msg).fields["t"]
+            elif connection.topic == topics.COMMAND.name:
+                t = topics.decode_command(msg).t_control
+            else:
+                continue
+            assert log_time == round(t * topics.NS_PER_S), connection.topic
+            checked += 1
+    finally:
+        reader.close()
+    assert checked > 200
+
+
 def test_messages_are_in_order_and_commands_answer_measurements(recorded):
     bag, _ = recorded
     reader = open_bag(bag)

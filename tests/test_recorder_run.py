@@ -92,16 +92,22 @@ def test_every_published_message_is_in_the_bag_in_order(ros, messages, tmp_path)
     sent_state = [topics.decode_state(m) for t, m in messages if t == topics.STATE]
     assert state == sent_state
 
-    # log times: a sample's is its own stamp (full resolution); the others', the latest stamp
+    # log times: a sample's is its own stamp (full resolution), a record's its t; the others'
+    # (the description), the latest of those
     stamps = [round(s.t * 1e9) for s in sent_state]
     assert [t for name, t, _ in decoded if name == topics.STATE.name] == stamps
     latest, others = 0, []
-    for name, log_time, _ in decoded:
+    for name, log_time, msg in decoded:
         if name == topics.STATE.name:
             latest = log_time
+        elif name in (topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name) and "t" in (
+            fields := topics.decode_record(msg).fields
+        ):
+            latest = max(latest, round(fields["t"] * 1e9))
+            assert log_time == round(fields["t"] * 1e9), name
         else:
             others.append((log_time, latest))
-    assert all(log_time == expected for log_time, expected in others)
+    assert others and all(log_time == expected for log_time, expected in others)
     assert bag_log_time_clock(tmp_path / "bag") == "plant"  # the node does not use /clock
 
 

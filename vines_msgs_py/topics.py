@@ -213,6 +213,27 @@ def raw_run_id(type_name: str, data: bytes) -> str | None:
         return None
 
 
+def raw_array_time(data: bytes) -> float | None:
+    """The time [s] a vines Float64MultiArray is about, from its serialized bytes: the ``t``
+    field of a record (its first field, by :func:`encode_record`'s convention for events and
+    loop records) or a command's ``t_control``. None for anything else or malformed bytes."""
+    try:
+        reader = cdr.CdrReader(data)
+        labels = []
+        for _ in range(reader.count(12)):  # label, size, stride
+            labels.append(reader.string_bytes())
+            reader.take(8, 4)
+        reader.uint32()  # data_offset
+        values = reader.float64s()
+    except ValueError:
+        return None
+    if not values or len(labels) != 3 or not labels[0].startswith(RUN_LABEL_PREFIX.encode()):
+        return None
+    is_command = labels[1] == b"segment"
+    is_timed_record = labels[2].split(b",", 1)[0] == b"t"
+    return values[0] if is_command or is_timed_record else None
+
+
 # --- labelled float64 records: std_msgs/Float64MultiArray --------------------------
 # A record is a 1 x 1 x n array: dim[0] = the run dimension (label ``run=<id>``), dim[1].label
 # = the record kind (event type), dim[2].label = the n field names joined by ",". Values are

@@ -8,8 +8,9 @@ the recorder whenever it joins. The serialized CDR bytes go to
 
 Log times (docs/recording.md) are the messages' own times, never the time of reception: the
 header stamp of a JointState or DiagnosticArray (the exact sample or status time), the time a
-``/clock`` message carries, and for a message without a time of its own (records, commands,
-the description) the latest of those times seen so far (before the first one: the run's
+``/clock`` message carries, a record's ``t`` and a command's ``t_control``
+(:func:`vines_msgs_py.topics.raw_array_time`), and for a message without a time of its own
+(the description) the latest of those times seen so far (before the first one: the run's
 ``t0`` from the description). The bag's ``custom_data`` names the clock: ``sim`` when the
 node follows ``/clock`` (lock-step, or a real-time factor other than 1: the log times are
 the ROS time of the run), ``plant`` otherwise (plant time, not the wall clock of the nodes).
@@ -79,6 +80,12 @@ def own_time_ns(data: bytes) -> int | None:
     return sec * NS_PER_S + nanosec
 
 
+def _array_time_ns(data: bytes) -> int | None:
+    """A record's ``t`` or a command's ``t_control`` [ns] (:func:`topics.raw_array_time`)."""
+    t = topics.raw_array_time(data)
+    return round(t * NS_PER_S) if t is not None and 0.0 <= t < 9e9 else None
+
+
 def description_t0_ns(data: bytes) -> int | None:
     """The run's ``t0`` [ns] from the description's CDR bytes (None if it has none)."""
     try:
@@ -101,7 +108,12 @@ class LogTimes:
         self.t0_ns = 0
 
     def __call__(self, topic: Topic, data: bytes) -> int:
-        own = own_time_ns(data) if topic.type_name in STAMPED_TYPES else None
+        if topic.type_name in STAMPED_TYPES:
+            own = own_time_ns(data)
+        elif topic.type_name == topics.ARRAY_TYPE:
+            own = _array_time_ns(data)
+        else:
+            own = None
         if own is not None:
             self.latest_ns = own if self.latest_ns is None else max(self.latest_ns, own)
             return own
