@@ -27,7 +27,10 @@ def add_parser(subparsers) -> None:
     )
     p.add_argument("bag", metavar="BAG", help="bag directory (with metadata.yaml) or .mcap file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="DIR", help="write the Figs. 9, 10, 12, 15-16 views as PNG")
+    p.add_argument("--plot", metavar="DIR", help="write the Figs. 9, 10, 12, 15-16 views into DIR")
+    from vines_theory.figure_style import add_figure_arguments
+
+    add_figure_arguments(p)
     p.add_argument(
         "--method",
         default="default",
@@ -73,7 +76,7 @@ def run_backbone(args: argparse.Namespace) -> int:
     if plot_dir is not None:
         from vines_decay_analyzer.backbone_plots import write_plots
 
-        written = write_plots(report, data, plot_dir)
+        written = write_plots(report, data, plot_dir, args.figure_format, args.dpi)
     result = report.to_json()
     if args.json:
         json.dump({**result, "bag": str(args.bag)}, sys.stdout, indent=2, allow_nan=False)

@@ -56,7 +56,12 @@ def add_parser(subparsers) -> None:
         help=f"relative amplitude spread for settle (default {BACKBONE_SETTLE_TOLERANCE:g})",
     )
     parser.add_argument("--json", action="store_true", help="print the points as JSON")
-    parser.add_argument("--plot", metavar="DIR", help="write backbone_steps.png into DIR")
+    parser.add_argument(
+        "--plot", metavar="DIR", help="write backbone_steps.png (or --format) into DIR"
+    )
+    from vines_theory.figure_style import add_figure_arguments
+
+    add_figure_arguments(parser)
     add_scene_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -87,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
                 cells = [fmt.format(values[name]) for name, fmt in COLUMNS]
                 print("  ".join(cells) + (f"  ({point.reason})" if point.reason else ""))
     if plot_dir is not None:
-        path = plot_points(results, rig, str(plot_dir))
+        path = plot_points(results, rig, str(plot_dir), args.figure_format, args.dpi)
         print(f"wrote {path}")
     return 0
 
@@ -97,24 +102,55 @@ def _width(fmt: str) -> int:
     return int(digits.split(".")[0])
 
 
-def plot_points(results: dict, rig, directory: str) -> str:
-    """Settled points over the theory backbone (66): C~ against sigma."""
+def plot_points(results: dict, rig, directory: str, fmt: str = "png", dpi: float = 120.0) -> str:
+    """Settled points over the theory backbone (66): C̃ against σ; writes backbone_steps.<fmt>."""
     from pathlib import Path
 
-    import matplotlib
+    from vines_theory import figure_style as fs
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    fig = fs.styled(backbone_steps_figure)(results, rig)
+    return str(fs.save_figure(fig, Path(directory) / "backbone_steps", fmt, dpi))
+
+
+def backbone_steps_figure(results: dict, rig):
+    """The figure of :func:`plot_points` (a matplotlib Figure, no pyplot)."""
     import numpy as np
 
     import vines_theory as theory
+    from vines_theory import figure_style as fs
 
-    out = Path(directory)
-    out.mkdir(parents=True, exist_ok=True)
-    C2 = np.linspace(float(theory.C2_min(rig.R)) * 1.0001, 1.4, 400)
-    fig, ax = plt.subplots(figsize=(6.0, 4.2))
-    ax.plot(theory.backbone_sigma(C2, rig.R, "right"), C2, "k-", lw=1, label="theory (66), right")
-    ax.axhline(float(theory.C2_max(rig.R)), color="0.6", ls=":", lw=1, label="C~_max (56)")
+    c2_min, c2_max = float(theory.C2_min(rig.R)), float(theory.C2_max(rig.R))
+    settled = [p for points in results.values() for p in points if p.status == "settled"]
+    top = 1.1 * max([c2_max, *(p.C2 for p in settled)])
+    C2 = np.linspace(c2_min * 1.0001, top, 400)
+    right = np.asarray(theory.backbone_sigma(C2, rig.R, "right"))
+    stable = C2 <= c2_max
+    fig, ax = fs.new_figure((8.0, 4.6))
+    colour = fs.COLOURS["backbone_right"]
+    ax.plot(right[stable], C2[stable], color=colour, lw=1.2, label="theory (66), right, stable")
+    ax.plot(
+        right[~stable],
+        C2[~stable],
+        color=colour,
+        lw=1.2,
+        ls=fs.LINESTYLES["unstable"],
+        label=r"theory (66), right, $> \tilde{C}_{\max}$",
+    )
+    ax.axhline(
+        c2_max,
+        color=fs.COLOURS["threshold_max"],
+        ls=fs.LINESTYLES["threshold"],
+        lw=1,
+        label=rf"$\tilde{{C}}_{{\max}} = {c2_max:.4f}$ (56)",
+    )
+    ax.axhline(
+        c2_min,
+        color=fs.COLOURS["threshold_min"],
+        ls=fs.LINESTYLES["threshold"],
+        lw=1,
+        label=rf"$\tilde{{C}}_{{\min}} = {c2_min:.4f}$ (48)",
+    )
+    edge = {"displacement": fs.COLOURS["pll"], "force": fs.COLOURS["excitation"]}
     for (ref, points), marker in zip(results.items(), ("o", "s"), strict=False):
         for symmetric in (True, False):
             chosen = [
@@ -123,21 +159,22 @@ def plot_points(results: dict, rig, directory: str) -> str:
                 if p.status == "settled" and (p.regime == "symmetric 2-IPP") == symmetric
             ]
             if chosen:
+                colour = edge.get(ref, fs.COLOURS["pll"])
                 ax.plot(
                     [p.sigma_c for p in chosen],
                     [p.C2 for p in chosen],
                     marker,
-                    mfc="C0" if symmetric else "none",
-                    mec="C0" if ref == "displacement" else "C3",
+                    mfc=colour if symmetric else "none",
+                    mec=colour,
+                    ms=6 if ref == "displacement" else 9,
                     ls="none",
+                    zorder=3 if ref == "displacement" else 2.5,
                     label=f"PLL, {ref} ref." + ("" if symmetric else " (not symmetric 2-IPP)"),
                 )
-    ax.set_xlabel("sigma")
-    ax.set_ylabel("C~ (fundamental of v, squared)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path = out / "backbone_steps.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return str(path)
+    fs.fit_limits(ax, "x", right, [p.sigma_c for p in settled], margin=0.06)
+    ax.set_ylim(0.0, top)
+    ax.set_xlabel(fs.label("sigma"))
+    ax.set_ylabel(fs.label("C2_fundamental"))
+    ax.set_title(f"Stepped-$G$ PLL points against the backbone (66), $R = {rig.R:.4f}$")
+    fs.legend_outside(ax)
+    return fig

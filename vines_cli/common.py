@@ -7,11 +7,17 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
 from vines_msgs_py.checks import shown
 from vines_msgs_py.errors import VinesError
 
+if TYPE_CHECKING:  # the scene (numpy, YAML, the cores' settings) is imported when loaded
+    from vines_experiment.scene import Scene
+
+DEFAULT_SCENE = "paper_experiment"
+"""vines_experiment.scene.DEFAULT_SCENE, spelled out so that building the parsers imports no
+scene code (tests/test_startup_imports.py checks that the two agree)."""
 SCENE_HELP = "scene file, ROS params file or shipped scene name (default: {})"
 
 
@@ -39,6 +45,8 @@ def add_scene_arguments(parser: argparse.ArgumentParser, positional: bool = Fals
 
 
 def scene_from_args(args: argparse.Namespace) -> Scene:
+    from vines_experiment.scene import load_scene
+
     return load_scene(args.scene, args.set)
 
 

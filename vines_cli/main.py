@@ -1,8 +1,10 @@
 """``vines`` command line: assembles the subcommands each package registers.
 
-Each entry names a module with ``add_parser(subparsers)``; the parser it adds sets
-``func(args) -> int``. Modules keep heavy imports (rclpy, matplotlib) inside ``func`` so
-that ``vines --help`` and the headless commands start fast.
+Each entry names a module with ``add_parser(subparsers)`` and the commands it adds; each
+parser sets ``func(args) -> int``. Modules import only argparse and light helpers at the top
+and keep heavy imports (rclpy, matplotlib, scipy, numpy, the cores) inside ``func``; a command
+named on the command line imports only its own module, so that ``vines --help`` and the
+headless commands start fast (issue 13 item 2; tests/test_startup_imports.py).
 
 Bad input is one line on stderr and exit code 2, whatever its source: a
 :class:`~vines_msgs_py.errors.VinesError`, an unusable argument (argparse's usage text is left
@@ -17,6 +19,7 @@ import argparse
 import importlib
 import sys
 import warnings
+from collections.abc import Sequence
 from typing import NoReturn
 
 from vines_msgs_py.errors import VinesError
@@ -24,13 +27,14 @@ from vines_msgs_py.errors import VinesError
 MAX_MESSAGE_CHARS = 2000
 """Longest error line printed (messages quote user input)."""
 
-SUBCOMMAND_MODULES = (
-    "vines_cli.theory",  # theory, design
-    "vines_cli.simulate",  # simulate
-    "vines_cli.backbone_steps",  # backbone-steps
-    "vines_cli.run",  # run
-    "vines_cli.backbone",  # backbone, bag
-)
+SUBCOMMAND_MODULES = {
+    "vines_cli.theory": ("theory", "design"),
+    "vines_cli.simulate": ("simulate",),
+    "vines_cli.backbone_steps": ("backbone-steps",),
+    "vines_cli.run": ("run",),
+    "vines_cli.backbone": ("backbone", "bag"),
+}
+"""Subcommand module -> the commands its ``add_parser`` adds, in ``vines --help`` order."""
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -47,13 +51,18 @@ def one_line(text: str) -> str:
     return text if len(text) <= MAX_MESSAGE_CHARS else text[: MAX_MESSAGE_CHARS - 3] + "..."
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(argv: Sequence[str] | None = None) -> argparse.ArgumentParser:
+    """The ``vines`` parser. When ``argv`` starts with a command, only the module of that
+    command is imported and adds its parser (its imports are the command's start-up time);
+    otherwise (``--help``, no command, an unknown one) every module adds its parsers."""
     parser = OneLineParser(
         prog="vines",
         description="Virtual LO-VI NES rig: theory, design, simulation, ROS 2 runs, analysis.",
     )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for module_name in SUBCOMMAND_MODULES:
+    command = argv[0] if argv else None
+    modules = [name for name, commands in SUBCOMMAND_MODULES.items() if command in commands]
+    for module_name in modules or SUBCOMMAND_MODULES:
         importlib.import_module(module_name).add_parser(subparsers)
     return parser
 
@@ -65,7 +74,9 @@ def _format_warning(message, category, filename, lineno, line=None) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run one ``vines`` command; its exit code (2: bad input, 1: a run that failed; one line
     on stderr either way)."""
-    parser = build_parser()
+    if argv is None:
+        argv = sys.argv[1:]
+    parser = build_parser(argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or an argument error (2, one line printed)

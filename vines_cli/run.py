@@ -8,23 +8,20 @@ import math
 import os
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from vines_cli.common import add_scene_arguments
-from vines_experiment.scene import DEFAULT_SCENE, Scene, load_scene
+from vines_cli.common import DEFAULT_SCENE, add_scene_arguments
 from vines_msgs_py.checks import bounded_number, finite_or_none
-from vines_ros.domain import parse_domain_id, reserve_domain, reserve_domain_id
-from vines_ros.launcher import (
-    RunError,
-    RunPlan,
-    RunStatusLine,
-    run_in_process,
-    run_processes,
-)
-from vines_ros.node_settings import MODES
+
+if TYPE_CHECKING:  # the launcher imports rclpy: only ``vines run`` itself imports it
+    from vines_experiment.scene import Scene
+    from vines_ros.launcher import RunPlan
 
 
 # --- the subcommand ----------------------------------------------------------------------
 def add_parser(subparsers) -> None:
+    from vines_ros.node_settings import MODES
+
     parser = subparsers.add_parser(
         "run",
         help="run a scene over ROS 2 (default: the paper's experiment, lock-step)",
@@ -53,6 +50,11 @@ def add_parser(subparsers) -> None:
         "without a command (default: the plant node's parameter)",
     )  # fmt: skip
     parser.add_argument(
+        "--realtime-priority", type=int, metavar="P",
+        help="realtime mode: SCHED_FIFO priority 1-99 of the plant's process, 0 for the "
+        "default policy (default: the plant node's parameter, 20)",
+    )  # fmt: skip
+    parser.add_argument(
         "--timeout", type=float, default=600.0, metavar="S",
         help="wall-clock limit of the whole run (default 600)",
     )  # fmt: skip
@@ -66,6 +68,8 @@ def add_parser(subparsers) -> None:
 
 
 def plan_for_scene(scene: Scene, args) -> RunPlan:
+    from vines_ros.launcher import RunError, RunPlan
+
     nodes = ["plant"]
     if scene.pll is not None:
         nodes.append("pll")
@@ -78,6 +82,9 @@ def plan_for_scene(scene: Scene, args) -> RunPlan:
     bounded_number("--real-time-factor", args.real_time_factor, RunError, exclusive=True)
     if args.watchdog_timeout is not None:
         bounded_number("--watchdog-timeout", args.watchdog_timeout, RunError, unit="s")
+    priority = getattr(args, "realtime_priority", None)
+    if priority is not None and not 0 <= priority <= 99:
+        raise RunError(f"--realtime-priority must lie in 0-99, got {priority}")
     return RunPlan(
         scene=scene,
         mode=args.mode,
@@ -85,6 +92,7 @@ def plan_for_scene(scene: Scene, args) -> RunPlan:
         nodes=tuple(nodes),
         record_dir=Path(args.record).resolve() if args.record else None,
         watchdog_timeout=args.watchdog_timeout,
+        realtime_priority=getattr(args, "realtime_priority", None),
     )
 
 
@@ -158,6 +166,8 @@ def print_analyzer_summary(analyzer: dict, stream=sys.stdout) -> None:
 def reserve_run_domain(option: str | None):
     """The run's domain: ``--domain-id``, else ``$ROS_DOMAIN_ID``, else a random free one;
     reserved machine-wide (an id another vines run holds is refused)."""
+    from vines_ros.domain import parse_domain_id, reserve_domain, reserve_domain_id
+
     if option is not None:
         return reserve_domain(parse_domain_id(option, "--domain-id"))
     variable = os.environ.get("ROS_DOMAIN_ID", "")
@@ -176,6 +186,9 @@ def json_ready(value):
 
 
 def run_command(args) -> int:
+    from vines_experiment.scene import load_scene
+    from vines_ros.launcher import RunError, RunStatusLine, run_in_process, run_processes
+
     scene = load_scene(args.scene or DEFAULT_SCENE, args.set)
     plan = plan_for_scene(scene, args)
     bounded_number("--timeout", args.timeout, RunError, exclusive=True, unit="s")

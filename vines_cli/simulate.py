@@ -30,15 +30,16 @@ def simulate_command(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from vines_cli.common import writable_output_path
-    from vines_experiment.headless import run_scene, terminal_progress
     from vines_experiment.scene import load_scene, shipped_scenes
 
-    if args.list:
+    if args.list:  # the scene module only: no plant, PLL or runner
         scenes = shipped_scenes()
         width = max((len(name) for name in scenes), default=0)
         for name, description in scenes.items():
             print(f"{name:<{width}}  {description}")
         return 0
+    from vines_experiment.headless import run_scene, terminal_progress
+
     scene = load_scene(args.scene, args.set)
     out_dir = writable_output_path(
         Path("out") / scene.name if args.out is None else args.out, "--out"

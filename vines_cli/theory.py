@@ -7,19 +7,22 @@ import json
 import math
 import sys
 import unicodedata
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import vines_theory as theory
 from vines_cli.common import add_scene_arguments, scene_from_args, writable_output_path
 from vines_msgs_py.checks import bounded_number, json_safe
-from vines_msgs_py.params import G_MAX, SIGMA_MAX, RigParameters
-from vines_theory.design import DesignResult, design_nes
+
+if TYPE_CHECKING:  # numpy and the theory are imported by the functions that compute
+    from vines_msgs_py.params import RigParameters
+    from vines_theory.design import DesignResult
 
 Row = tuple[str, str, float, str, str]  # label, symbol, value, unit, equation
 
 
 def add_parser(subparsers) -> None:
     """Register ``theory`` and ``design`` on the ``vines`` subparsers."""
+    from vines_msgs_py.params import G_MAX, SIGMA_MAX
+
     p = subparsers.add_parser(
         "theory",
         help="closed-form theory (SIM, steady states, backbone, decay, damping) for a rig",
@@ -37,7 +40,12 @@ def add_parser(subparsers) -> None:
         help=f"detuning sigma, |sigma| <= {SIGMA_MAX:g}: k4, G_min and (with --G) equilibria",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="DIR", help="write PNG figures (Figs. 4, 5, 7 and xi(R))")
+    p.add_argument(
+        "--plot", metavar="DIR", help="write the figures (Figs. 4, 5, 7 and xi(R)) into DIR"
+    )
+    from vines_theory.figure_style import add_figure_arguments
+
+    add_figure_arguments(p)
     p.set_defaults(func=run_theory)
 
     d = subparsers.add_parser(
@@ -57,6 +65,8 @@ def add_parser(subparsers) -> None:
 # --- vines theory ----------------------------------------------------------------------------
 def resonance_report(rig: RigParameters, G: float) -> dict[str, dict[str, Any] | None]:
     """Resonant state (63)-(66) on each SIM branch for the forcing level G; None if absent."""
+    import vines_theory as theory
+
     out: dict[str, dict[str, Any] | None] = {}
     for branch in ("right", "left"):
         C2 = float(theory.resonance_amplitude(G, rig.R, rig.lam, branch))
@@ -79,6 +89,8 @@ def resonance_report(rig: RigParameters, G: float) -> dict[str, dict[str, Any] |
 
 def theory_report(rig: RigParameters, G: float | None = None, sigma: float | None = None) -> dict:
     """Every quantity ``vines theory`` prints, as a JSON-ready dict."""
+    import vines_theory as theory
+
     R, lam, eps = rig.R, rig.lam, rig.epsilon
     report: dict[str, Any] = {
         "rig": rig.as_dict(),
@@ -220,22 +232,31 @@ def _warn(notes: list[str]) -> None:
 
 def check_G(G: float, what: str = "--G") -> float:
     """A forcing level in (0, G_MAX] (vines_msgs_py.params: why), else a TheoryError."""
-    return bounded_number(what, G, theory.TheoryError, 0.0, exclusive=True, maximum=G_MAX)
+    from vines_msgs_py.params import G_MAX
+    from vines_theory import TheoryError
+
+    return bounded_number(what, G, TheoryError, 0.0, exclusive=True, maximum=G_MAX)
 
 
 def run_theory(args: argparse.Namespace) -> int:
+    from vines_msgs_py.params import SIGMA_MAX
+    from vines_theory import TheoryError
+
     rig = scene_from_args(args).rig
     if args.G is not None:
         check_G(args.G)
     if args.sigma is not None:
-        bounded_number("--sigma", args.sigma, theory.TheoryError, -SIGMA_MAX, maximum=SIGMA_MAX)
+        bounded_number("--sigma", args.sigma, TheoryError, -SIGMA_MAX, maximum=SIGMA_MAX)
     plot_dir = writable_output_path(args.plot, "--plot") if args.plot is not None else None
     report = theory_report(rig, args.G, args.sigma)
     _warn(report["warnings"])
     if plot_dir is not None:
         from vines_theory.plots import write_plots
 
-        report["plots"] = [str(p) for p in write_plots(rig, plot_dir, G=args.G, sigma=args.sigma)]
+        written = write_plots(
+            rig, plot_dir, G=args.G, sigma=args.sigma, fmt=args.figure_format, dpi=args.dpi
+        )
+        report["plots"] = [str(p) for p in written]
     if args.json:
         print(json.dumps(json_safe(report), indent=2, allow_nan=False))
     else:
@@ -275,6 +296,8 @@ def format_design(result: DesignResult, q1_max: float, q1_min: float) -> str:
 
 
 def run_design(args: argparse.Namespace) -> int:
+    from vines_theory.design import design_nes
+
     lo = scene_from_args(args).rig
     result = design_nes(args.q1_max, args.q1_min, args.damping, (lo.M, lo.c, lo.k), R=args.R)
     _warn(result.warnings)

@@ -49,7 +49,6 @@ from vines_msgs_py.params import G_MAX, OMEGA_MAX, TABLE1, RigParameters
 from vines_msgs_py.settings import SchemaEntry, check_keys, from_mapping, schema_entries, setting
 from vines_msgs_py.state import PlantState
 from vines_pll_node.config import PLLConfig, parse_pll_section
-from vines_rig_sim import CONTACT_TOLERANCE
 
 DEFAULT_SCENE = "paper_experiment"
 SCENE_KEYS = (
@@ -431,6 +430,8 @@ def motion_scale(scene: Scene) -> float:
 def check_resolution(scene: Scene) -> None:
     """SceneError unless the plant's float64 lengths and times resolve the scene (module
     docstring): b against the motion's scale, each period against the time spacing."""
+    from vines_rig_sim.plant import CONTACT_TOLERANCE  # the plant: not for listing scenes
+
     b, scale = scene.rig.b, motion_scale(scene)
     b_limit = RESOLUTION * CONTACT_TOLERANCE * scale
     if b < b_limit:
@@ -492,6 +493,8 @@ def _parse_excitation(section: Any) -> ExcitationSettings:
 
 
 def _parse_initial(section: Any, rig: RigParameters) -> PlantState:
+    from vines_rig_sim.plant import CONTACT_TOLERANCE
+
     settings = from_mapping(InitialSettings, section, "initial", SceneError)
     if settings.normalized is not None:
         given = {k for k in SI_STATE_KEYS if k in (section or {})}

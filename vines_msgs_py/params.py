@@ -26,13 +26,14 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import asdict, dataclass
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from vines_msgs_py.checks import bounded_number, finite_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import from_mapping, setting
+
+if TYPE_CHECKING:  # the conversions take arrays too; numpy is not needed to build a rig
+    import numpy as np
 
 EPSILON_SMALL_LIMIT = 0.1
 """Above this mass ratio the first-order multiple scales analysis is not reliable."""

@@ -16,6 +16,7 @@ import dataclasses
 import functools
 import importlib
 import json
+import struct
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any, NamedTuple
@@ -213,10 +214,38 @@ def raw_run_id(type_name: str, data: bytes) -> str | None:
         return None
 
 
+RAW_ID_CDR_START = b"\x00\x01"
+"""The start of a little-endian CDR message (what :func:`raw_run_id` reads)."""
+
+
+def raw_run_id_bytes(run_id: str) -> dict[str, tuple[int, bytes, int]]:
+    """Where and how ``run_id`` lies in little-endian CDR bytes, per message type: ``(offset,
+    bytes, nonzero)``: bytes equal at ``offset`` (and a message starting with
+    :data:`RAW_ID_CDR_START`, and for an array a non-zero dimension count at ``nonzero``; -1:
+    none) are exactly what makes :func:`raw_run_id` return ``run_id``. Empty for a run id
+    that is not ASCII (then only the full parse can tell)."""
+    try:
+        encoded = run_id.encode("ascii")
+    except UnicodeEncodeError:
+        return {}
+    frame_id = struct.pack("<I", len(encoded) + 1) + encoded + b"\0"
+    label = RUN_LABEL_PREFIX.encode() + encoded
+    dim_label = struct.pack("<I", len(label) + 1) + label + b"\0"
+    ids = {name: (12, frame_id, -1) for name in HEADER_TYPES}  # after the stamp
+    ids[ARRAY_TYPE] = (8, dim_label, 4)  # after the dimension count
+    return ids
+
+
+_U32 = struct.Struct("<I")
+_F64 = struct.Struct("<d")
+
+
 def raw_array_time(data: bytes) -> float | None:
     """The time [s] a vines Float64MultiArray is about, from its serialized bytes: the ``t``
     field of a record (its first field, by :func:`encode_record`'s convention for events and
     loop records) or a command's ``t_control``. None for anything else or malformed bytes."""
+    if data[:2] == RAW_ID_CDR_START:
+        return _raw_array_time_le(data)
     try:
         reader = cdr.CdrReader(data)
         labels = []
@@ -232,6 +261,45 @@ def raw_array_time(data: bytes) -> float | None:
     is_command = labels[1] == b"segment"
     is_timed_record = labels[2].split(b",", 1)[0] == b"t"
     return values[0] if is_command or is_timed_record else None
+
+
+def _raw_array_time_le(data: bytes) -> float | None:
+    """:func:`raw_array_time` of little-endian bytes, the same checks in plain arithmetic
+    (no reader object: it runs for every record the recorder logs)."""
+    size = len(data)
+    if size < 8:
+        return None
+    n_dims = _U32.unpack_from(data, 4)[0]
+    if n_dims != 3 or 36 > size - 8:  # a record or command has 3 dimensions
+        return None
+    pos, labels = 8, []
+    for _ in range(3):
+        pos += -(pos - 4) % 4
+        if pos + 4 > size:
+            return None
+        length = _U32.unpack_from(data, pos)[0]
+        pos += 4
+        end = pos + length
+        if length == 0 or end > size or data[end - 1] != 0:
+            return None
+        labels.append(data[pos : end - 1])
+        pos = end + (-(end - 4) % 4) + 8  # size, stride
+        if pos > size:
+            return None
+    pos += 4  # data_offset (pos is aligned to 4 here)
+    if pos + 4 > size:
+        return None
+    n = _U32.unpack_from(data, pos)[0]
+    pos += 4
+    if n == 0 or n * 8 > size - pos:
+        return None
+    pos += -(pos - 4) % 8
+    if pos + 8 * n > size or not labels[0].startswith(RUN_LABEL_PREFIX.encode()):
+        return None
+    if labels[1] == b"segment" or labels[2].split(b",", 1)[0] == b"t":
+        value: float = _F64.unpack_from(data, pos)[0]
+        return value
+    return None
 
 
 # --- labelled float64 records: std_msgs/Float64MultiArray --------------------------

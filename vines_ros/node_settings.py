@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from vines_msgs_py.checks import bounded_number
+from vines_msgs_py.checks import bounded_number, whole_number
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.settings import setting
 from vines_ros.handshake import parse_wait_for
@@ -74,6 +74,9 @@ class PlantSettings(RunSettings):
     stall_timeout: float = setting(
         10.0, "Lock-step: fail when a measurement has had no answer for this long (wall).", "s"
     )
+    realtime_priority: int = setting(
+        20, "Realtime: SCHED_FIFO priority of the plant's process, 1-99 (0: default policy)."
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -81,6 +84,10 @@ class PlantSettings(RunSettings):
             object.__setattr__(self, name, _positive(name, getattr(self, name), allow_zero=True))
         for name in ("tick_period", "stall_timeout"):
             object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        priority = whole_number(
+            "realtime_priority", self.realtime_priority, NodeSettingsError, minimum=0, maximum=99
+        )
+        object.__setattr__(self, "realtime_priority", priority)
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ from vines_ros.node_settings import PlantSettings
 from vines_ros.publishing import CountingPublisher, publish_end
 from vines_ros.qos import qos
 from vines_ros.run_guard import new_run_id
+from vines_ros.scheduling import use_default_scheduling, use_realtime_scheduling
 
 FREE_RUN_SLICE_S = 0.02
 """Lock-step without a controller: wall time spent per timer callback before yielding."""
@@ -229,6 +230,9 @@ class PlantNode(VinesNode):
 
     # --- real time ----------------------------------------------------------------------------
     def _start_realtime(self) -> None:
+        why_not = use_realtime_scheduling(self.settings.realtime_priority)
+        if why_not:
+            self.get_logger().warning(f"real-time scheduling: {why_not}")
         tick = self.tick
         tolerance = self.settings.late_tolerance or tick
         wall_period = tick / self.real_time_factor
@@ -287,6 +291,7 @@ class PlantNode(VinesNode):
         started = self.schedule is not None
         if self.mode != "realtime" or self.finished or not started:
             return
+        use_default_scheduling()
         if self.plant.segment.amplitude != 0.0:
             rest = self.driver.switch_off(self.plant.t)
             self.get_logger().warning(
@@ -356,6 +361,8 @@ class PlantNode(VinesNode):
             extra["round_trip_p50"] = float(np.percentile(self.round_trips, 50))
             extra["round_trip_p99"] = float(np.percentile(self.round_trips, 99))
         publish_end(self.events_pub, self._outputs, self.plant.t, extra)
+        if self.mode == "realtime":
+            use_default_scheduling()
         self.finish()
 
 

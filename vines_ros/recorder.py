@@ -25,6 +25,7 @@ would do too, but rclpy 7.1.6's EventsExecutor cannot deliver message info.)
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -63,6 +64,9 @@ STAMPED_TYPES = frozenset(
     }
 )
 """Types whose serialized bytes start with a builtin Time (int32 sec, uint32 nanosec)."""
+
+_LITTLE_ENDIAN_START = b"\x00\x01"
+_LE_TIME = struct.Struct("<iI")
 
 RawTap = Callable[[str, bytes], None]
 Accept = Callable[[str, bytes], bool]
@@ -109,13 +113,19 @@ class LogTimes:
 
     def __call__(self, topic: Topic, data: bytes) -> int:
         if topic.type_name in STAMPED_TYPES:
-            own = own_time_ns(data)
+            if data[:2] == _LITTLE_ENDIAN_START and len(data) >= 12:  # rclpy's bytes
+                sec, nanosec = _LE_TIME.unpack_from(data, 4)
+                own = sec * NS_PER_S + nanosec if sec >= 0 and nanosec < NS_PER_S else None
+            else:
+                own = own_time_ns(data)
         elif topic.type_name == topics.ARRAY_TYPE:
             own = _array_time_ns(data)
         else:
             own = None
         if own is not None:
-            self.latest_ns = own if self.latest_ns is None else max(self.latest_ns, own)
+            latest = self.latest_ns
+            if latest is None or own > latest:
+                self.latest_ns = own
             return own
         if self.latest_ns is None and topic.name == topics.DESCRIPTION.name:
             self.t0_ns = description_t0_ns(data) or self.t0_ns
@@ -246,17 +256,19 @@ class Recorder:
         )
         count = self.counts.setdefault(topic.name, TopicCount())
         name = topic.name
+        writer, accept, log_time_of = self.writer, self._accept, self.log_time_ns
+        write = writer.write
 
         def on_message(data: bytes) -> None:
-            if self.writer.closed:
+            if writer.closed:
                 return
             with UNINTERRUPTED:  # the message is written, counted and tapped, or not at all
-                if self._accept is not None and not self._accept(name, data):
+                if accept is not None and not accept(name, data):
                     count.rejected += 1
                     return
-                log_time = self.log_time_ns(topic, data)
+                log_time = log_time_of(topic, data)
                 if connection is not None:
-                    self.writer.write(connection, log_time, data)
+                    write(connection, log_time, data)
                 count.received += 1
                 if tap is not None:
                     tap(name, data)

@@ -53,6 +53,8 @@ class RunGuard:
         self.run_id = check_run_id(run_id)
         self.rejected: Counter[str] = Counter()
         self._warn = warn
+        self._raw_ids: dict[str, tuple[int, bytes, int]] = {}
+        self._raw_id_of = ""
 
     @property
     def adopting(self) -> bool:
@@ -74,7 +76,21 @@ class RunGuard:
 
     def accepts_raw(self, topic: topics.Topic, data: bytes) -> bool:
         """Whether serialized bytes belong to this run, read without deserializing (the
-        description is decoded; ``/clock`` carries no id and is accepted)."""
+        description is decoded; ``/clock`` carries no id and is accepted).
+
+        Fast path: a little-endian message whose run id bytes (:func:`topics.raw_run_id_bytes`)
+        are this run's is accepted by one comparison; anything else takes the full parse."""
+        if self._raw_id_of != self.run_id:
+            self._raw_ids = topics.raw_run_id_bytes(self.run_id) if self.run_id else {}
+            self._raw_id_of = self.run_id
+        expected = self._raw_ids.get(topic.type_name)
+        if (
+            expected is not None
+            and data.startswith(expected[1], expected[0])
+            and data.startswith(topics.RAW_ID_CDR_START)
+            and (expected[2] < 0 or data[expected[2] : expected[2] + 4] != b"\0\0\0\0")
+        ):
+            return True
         if topic.name == topics.CLOCK.name:
             return True
         if topic.name == topics.DESCRIPTION.name:

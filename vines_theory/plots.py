@@ -1,6 +1,7 @@
-"""PNG figures of the closed-form theory for ``vines theory --plot DIR`` (matplotlib, no pyplot).
+"""Figures of the closed-form theory for ``vines theory --plot DIR`` (matplotlib, no pyplot).
 
-sim.png (Fig. 4), backbone.png (Fig. 5), equilibria_map.png (Fig. 7) and xi.png (116).
+sim (Fig. 4), backbone (Fig. 5), equilibria_map (Fig. 7) and xi (116), in the project's
+figure style (:mod:`vines_theory.figure_style`), as png, pdf or svg.
 """
 
 from __future__ import annotations
@@ -14,67 +15,117 @@ from matplotlib.ticker import ScalarFormatter
 
 from vines_msgs_py.params import RigParameters
 from vines_theory import closed_form as theory
+from vines_theory import figure_style as fs
 
 RESTITUTIONS = (0.2, 0.4, 0.65, 0.8, 0.95)
 EQUILIBRIA_COLOURS = ListedColormap(["#d9d9d9", "#9ecae1", "#3182bd"])  # 0, 1, 2 equilibria
-# as in Figs. 5, 11-14
-BRANCH_COLOURS: dict[theory.Branch, str] = {"right": "tab:blue", "left": "tab:red"}
+BRANCH_COLOURS: dict[theory.Branch, str] = {
+    "right": fs.COLOURS["backbone_right"],
+    "left": fs.COLOURS["backbone_left"],
+}
+PLOT_NAMES = ("sim", "backbone", "equilibria_map", "xi")
 
 
 def _restitutions(rig: RigParameters) -> list[float]:
     return sorted({*RESTITUTIONS, rig.r} - {0.0, 1.0})
 
 
+@fs.styled
 def plot_sim(rig: RigParameters) -> Figure:
     """The SIM C̃(B) of (41) for several r, activation thresholds and C̃_max marked (Fig. 4)."""
-    fig = Figure(figsize=(7, 5), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = fs.new_figure((8.5, 5))
     B = np.linspace(0.0, 1.4, 600)
+    curves = []
     for i, r in enumerate(_restitutions(rig)):
         R = float(theory.R_from_r(r))
         colour = f"C{i}"
         width = 2.5 if r == rig.r else 1.2
-        ax.plot(B, theory.sim_C2(B, R), color=colour, lw=width, label=f"r = {r:g} (R = {R:.3f})")
+        curve = theory.sim_C2(B, R)
+        curves.append(curve)
+        ax.plot(B, curve, color=colour, lw=width, label=f"$r = {r:g}$ ($R = {R:.3f}$)")
         ax.plot(theory.B_min(R), theory.C2_min(R), "o", color=colour)
         ax.plot(theory.B_STAR, theory.C2_max(R), "x", color=colour, ms=8)
-    ax.plot([], [], "ko", label="activation threshold (B_min, C̃_min) (48)")
-    ax.plot([], [], "kx", label="upper stability border (B*, C̃_max) (56)")
-    ax.set(xlabel="NES amplitude B", ylabel="squared LO amplitude C̃ = C²", ylim=(0.0, 1.2))
-    ax.set_title("Slow invariant manifold C̃ = R²B² + (1 - πB/2)², Eq. (41) (Fig. 4)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+    ax.plot([], [], "ko", label=r"activation threshold $(B_{\min}, \tilde{C}_{\min})$ (48)")
+    ax.plot([], [], "kx", label=r"upper stability border $(B^*, \tilde{C}_{\max})$ (56)")
+    ax.set(xlabel=fs.label("B"), ylabel=fs.label("C2"))
+    ax.set_xlim(0.0, 1.4)
+    fs.fit_limits(ax, "y", *curves, margin=0.03)
+    ax.set_title(
+        r"Slow invariant manifold $\tilde{C} = R^2B^2 + (1 - \pi B/2)^2$, Eq. (41) (Fig. 4)"
+    )
+    fs.legend_outside(ax)
     return fig
 
 
+def _branch_label(branch: str, stable: bool) -> str:
+    return f"{branch} branch, " + ("stable (56)" if stable else "outside the stable range (56)")
+
+
 def _rig_backbone(ax, R: float) -> None:
-    """Both branches of (66); solid inside the stable range (56), dashed outside; borders dotted."""
+    """Both branches of (66): solid inside the stable range (56), dashed outside; borders dotted.
+
+    Only drawn segments carry a legend label, so the legend shows each branch as it is drawn.
+    """
     c2_min, c2_max = float(theory.C2_min(R)), float(theory.C2_max(R))
     C2 = np.linspace(c2_min, 1.2, 800)
     for branch, colour in BRANCH_COLOURS.items():
         sigma = np.asarray(theory.backbone_sigma(C2, R, branch))
         stable = np.asarray(theory.in_stable_range(C2, R, branch))
-        ax.plot(sigma, np.where(stable, C2, np.nan), color=colour, lw=2, label=f"{branch} branch")
-        ax.plot(sigma, np.where(stable, np.nan, C2), "--", color=colour, lw=2)
-    ax.axhline(c2_min, color="k", ls=":", lw=1, label="activation threshold C̃_min (48)")
-    ax.axhline(c2_max, color="grey", ls=":", lw=1, label="upper stability border C̃_max (56)")
+        for part, is_stable in ((stable, True), (~stable, False)):
+            y = np.where(part, C2, np.nan)
+            drawn = bool(np.any(np.isfinite(sigma) & part))
+            ax.plot(
+                sigma,
+                y,
+                ls=fs.LINESTYLES["stable" if is_stable else "unstable"],
+                color=colour,
+                lw=2,
+                label=_branch_label(branch, is_stable) if drawn else None,
+            )
+    ax.axhline(
+        c2_min,
+        color=fs.COLOURS["threshold_min"],
+        ls=fs.LINESTYLES["threshold"],
+        lw=1,
+        label=r"activation threshold $\tilde{C}_{\min}$ (48)",
+    )
+    ax.axhline(
+        c2_max,
+        color=fs.COLOURS["threshold_max"],
+        ls=fs.LINESTYLES["threshold"],
+        lw=1,
+        label=r"upper stability border $\tilde{C}_{\max}$ (56)",
+    )
 
 
+@fs.styled
 def plot_backbone(rig: RigParameters, G: float | None = None) -> Figure:
     """Backbone σ_R(C̃) of (66) on both branches for the rig and for several r (Fig. 5)."""
-    fig = Figure(figsize=(11, 5), layout="constrained")
-    ax, ax_all = fig.subplots(1, 2)
+    fig, (ax, ax_all) = fs.new_figure((11, 6.2), 1, 2)
     _rig_backbone(ax, rig.R)
     if G is not None:
+        marked = False
         for branch, colour in BRANCH_COLOURS.items():
             C2 = float(theory.resonance_amplitude(G, rig.R, rig.lam, branch))
             if np.isfinite(C2):
                 sigma = float(theory.backbone_sigma(C2, rig.R, branch))
-                ax.plot(sigma, C2, "o", color=colour, mec="k", ms=8)
-        ax.plot([], [], "ko", label=f"resonance at G = {G:g} (64)")
-    ax.plot([], [], "k--", label="outside the stable range (56)")
-    ax.set_title(f"Backbone (66), r = {rig.r:g}: right branch blue, left branch red")
-    ax.legend(fontsize=8)
-    styles: tuple[tuple[theory.Branch, str], ...] = (("right", "-"), ("left", "--"))
+                ax.plot(
+                    sigma,
+                    C2,
+                    "o",
+                    color=colour,
+                    mec=fs.COLOURS["marker"],
+                    mew=1.5,
+                    ms=8,
+                    label=None if marked else f"resonance at $G = {G:g}$ (64)",
+                )
+                marked = True
+    ax.set_title(f"Backbone (66), $r = {rig.r:g}$")
+    fs.legend_outside(ax, "below", ncols=2)
+    styles: tuple[tuple[theory.Branch, str], ...] = (
+        ("right", fs.LINESTYLES["stable"]),
+        ("left", fs.LINESTYLES["unstable"]),
+    )
     for i, r in enumerate(_restitutions(rig)):
         R = float(theory.R_from_r(r))
         C2_curve = np.linspace(float(theory.C2_min(R)), 1.2, 600)
@@ -83,25 +134,26 @@ def plot_backbone(rig: RigParameters, G: float | None = None) -> Figure:
             ax_all.plot(
                 sigma_curve,
                 C2_curve,
-                style,
+                ls=style,
                 color=f"C{i}",
-                label=f"r = {r:g}" if branch == "right" else None,
+                label=f"$r = {r:g}$" if branch == "right" else None,
             )
-    ax_all.set_title("Backbones for several r (solid: right branch, dashed: left)")
-    ax_all.legend(fontsize=8)
+    for branch, style in styles:
+        ax_all.plot([], [], ls=style, color="0.3", label=f"{branch} branch")
+    ax_all.set_title("Backbones (66) for several $r$")
+    fs.legend_outside(ax_all, "below", ncols=3)
     for a in (ax, ax_all):
-        a.set(xlabel="detuning σ_R   (Ω_R = 1 + ε σ_R)", ylabel="squared amplitude C̃_ss,R")
+        a.set(xlabel=fs.label("sigma_R"), ylabel=fs.label("C2"))
         a.set_ylim(0.0, 1.2)
-        a.grid(alpha=0.3)
     return fig
 
 
+@fs.styled
 def plot_equilibria_map(
     rig: RigParameters, G: float | None = None, sigma: float | None = None
 ) -> Figure:
     """Number of steady states on the SIM in the (σ, G) plane, roots of (54)-(55) (Fig. 7)."""
-    fig = Figure(figsize=(7, 5), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = fs.new_figure((7.5, 5.5))
     sig = np.linspace(-4.0, 2.0, 361)
     g = np.linspace(0.0, 4.0, 321)
     S, GG = np.meshgrid(sig, g)
@@ -109,50 +161,93 @@ def plot_equilibria_map(
     mesh = ax.pcolormesh(S, GG, count, cmap=EQUILIBRIA_COLOURS, vmin=-0.5, vmax=2.5, shading="auto")
     bar = fig.colorbar(mesh, ax=ax, ticks=[0, 1, 2])
     bar.set_label("number of equilibria")
-    ax.plot(sig, theory.G_min(rig.R, rig.lam, sig), "k-", lw=1.5, label="G_min(σ)")
+    ax.plot(
+        sig,
+        theory.G_min(rig.R, rig.lam, sig),
+        color=fs.COLOURS["excitation"],
+        lw=1.8,
+        label=r"existence bound $G_{\min}(\sigma)$",
+    )
     if G is not None and sigma is not None:
-        ax.plot(sigma, G, "r*", ms=14, label=f"(σ, G) = ({sigma:g}, {G:g})")
-    ax.set(xlabel="detuning σ   (Ω = 1 + ε σ)", ylabel="forcing level G = E/(ε b)")
-    ax.set_title(f"Equilibria of (49) from (54)-(55), r = {rig.r:g}, λ = {rig.lam:.4g} (Fig. 7)")
-    ax.legend(loc="upper left", fontsize=8)
+        ax.plot(
+            sigma,
+            G,
+            "*",
+            color=fs.COLOURS["marker"],
+            ms=14,
+            label=f"$(\\sigma, G) = ({sigma:g}, {G:g})$",
+        )
+    ax.set(xlabel=fs.label("sigma"), ylabel=fs.label("G"))
+    ax.set_xlim(sig[0], sig[-1])
+    ax.set_ylim(g[0], g[-1])
+    ax.grid(False)
+    ax.set_title(
+        f"Equilibria of (49) from (54)-(55), $r = {rig.r:g}$, $\\lambda = {rig.lam:.4g}$ (Fig. 7)"
+    )
+    fs.legend_outside(ax, "below", ncols=2)
     return fig
 
 
+@fs.styled
 def plot_xi(rig: RigParameters) -> Figure:
     """Width of the stability range ξ(R) of (116), its minimum ξ_min and the rig's R."""
-    fig = Figure(figsize=(7, 5), layout="constrained")
-    ax = fig.add_subplot()
+    fig, ax = fs.new_figure((7.5, 5.5))
     R = np.linspace(0.02, 1.0, 500)
-    ax.semilogy(R, theory.xi(R), label="ξ(R) = sqrt(C̃_max/C̃_min) (116)")
+    xi = np.asarray(theory.xi(R))
+    ax.semilogy(
+        R,
+        xi,
+        color=fs.COLOURS["q1"],
+        label=r"$\xi(R) = \sqrt{\tilde{C}_{\max}/\tilde{C}_{\min}}$ (116)",
+    )
     ax.axhline(
-        theory.XI_MIN, color="k", ls=":", label=f"ξ_min = (π²+4)/(π²-4) = {theory.XI_MIN:.4f}"
+        theory.XI_MIN,
+        color=fs.COLOURS["threshold_min"],
+        ls=fs.LINESTYLES["threshold"],
+        label=rf"$\xi_{{\min}} = (\pi^2+4)/(\pi^2-4) = {theory.XI_MIN:.4f}$",
     )
     if rig.R > 0.0:
-        ax.plot(rig.R, theory.xi(rig.R), "ro", label=f"rig: r = {rig.r:g}, R = {rig.R:.4f}")
+        ax.plot(
+            rig.R,
+            theory.xi(rig.R),
+            "o",
+            color=fs.COLOURS["marker"],
+            label=f"rig: $r = {rig.r:g}$, $R = {rig.R:.4f}$",
+        )
     ax.yaxis.set_major_formatter(ScalarFormatter())
     ax.yaxis.set_minor_formatter(ScalarFormatter())
-    ax.set(xlabel="restitution parameter R = (1-r)/(1+r)", ylabel="ξ = q1,max / q1,min")
+    ax.set_xlim(0.0, 1.0)
+    fs.fit_log_limits(ax, "y", xi, theory.XI_MIN, factor=1.15)
+    ax.set(xlabel=fs.label("R"), ylabel=fs.label("xi"))
     ax.set_title("Operating range of the NES, Eq. (116)")
-    ax.legend()
-    ax.grid(alpha=0.3, which="both")
+    fs.legend_outside(ax, "below", ncols=1)
+    ax.grid(True, which="both")
     return fig
+
+
+def figures(
+    rig: RigParameters, G: float | None = None, sigma: float | None = None
+) -> dict[str, Figure]:
+    """The four figures by name (see :data:`PLOT_NAMES`)."""
+    return {
+        "sim": plot_sim(rig),
+        "backbone": plot_backbone(rig, G),
+        "equilibria_map": plot_equilibria_map(rig, G, sigma),
+        "xi": plot_xi(rig),
+    }
 
 
 def write_plots(
-    rig: RigParameters, directory: str | Path, G: float | None = None, sigma: float | None = None
+    rig: RigParameters,
+    directory: str | Path,
+    G: float | None = None,
+    sigma: float | None = None,
+    fmt: str = fs.DEFAULT_FORMAT,
+    dpi: float = fs.DEFAULT_DPI,
 ) -> list[Path]:
-    """Write the four PNGs into ``directory`` (created if needed); returns their paths."""
+    """Write the four figures into ``directory`` (created if needed) as ``fmt``; their paths."""
     directory = Path(directory)
-    directory.mkdir(parents=True, exist_ok=True)
-    figures = {
-        "sim.png": plot_sim(rig),
-        "backbone.png": plot_backbone(rig, G),
-        "equilibria_map.png": plot_equilibria_map(rig, G, sigma),
-        "xi.png": plot_xi(rig),
-    }
-    paths = []
-    for name, fig in figures.items():
-        path = directory / name
-        fig.savefig(path, dpi=120)
-        paths.append(path)
-    return paths
+    return [
+        fs.save_figure(fig, directory / name, fmt, dpi)
+        for name, fig in figures(rig, G, sigma).items()
+    ]

@@ -8,8 +8,10 @@ meaning of the fields stays in topics.py and the byte layout in :mod:`vines_msgs
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
+
+import numpy as np
 
 from vines_msgs_py.cdr import ENCAPSULATION_SIZE, CdrReader
 
@@ -145,3 +147,61 @@ def cdr_decoders() -> dict[str, Callable[[bytes], Any]]:
     """:data:`CDR_VIEWS` for reading a whole bag: JointState by a fresh
     :class:`JointStateDecoder` (it keeps the layout of the samples it has seen)."""
     return {**CDR_VIEWS, "sensor_msgs/msg/JointState": JointStateDecoder()}
+
+
+def decode_states(messages: Sequence[bytes], decoder: Any) -> np.ndarray | None:
+    """State samples of JointState CDR bytes decoded together: an (n, 6) array in
+    ``topics.JointSample`` order (t, q1, q1', q2, q2', base force), or None unless every
+    message has the layout :class:`JointStateDecoder` ``decoder`` learned from the first one
+    (same length, byte order, sequence lengths and strings; little endian; at least two
+    positions and velocities and one effort): then decode them one by one.
+
+    The same values as ``topics.decode_state`` of each message: the stamp as
+    ``sec + nanosec * 1e-9`` in float64, the doubles as stored."""
+    if not messages or not isinstance(decoder, JointStateDecoder):
+        return None
+    first = messages[0]
+    if decoder._template != first:
+        decoder(first)
+    size = len(first)
+    arrays = decoder._arrays
+    if (
+        first[:2] != b"\x00\x01"
+        or len(arrays) != 3
+        or min(layout.size for _, layout in arrays[:2]) < 16
+        or arrays[2][1].size < 8
+        or any(len(m) != size for m in messages)
+    ):
+        return None
+    data = b"".join(messages)
+    raw = np.frombuffer(data, dtype=np.uint8).reshape(len(messages), size)
+    template = np.frombuffer(first, dtype=np.uint8)
+    if not (raw[:, :2] == template[:2]).all():
+        return None
+    for a, b in decoder._spans:
+        if not (raw[:, a:b] == template[a:b]).all():
+            return None
+    (position, _), (velocity, _), (effort, _) = arrays
+    fields = {
+        "sec": ("<i4", ENCAPSULATION_SIZE),
+        "nanosec": ("<u4", ENCAPSULATION_SIZE + 4),
+        "q1": ("<f8", position),
+        "q1_dot": ("<f8", velocity),
+        "q2": ("<f8", position + 8),
+        "q2_dot": ("<f8", velocity + 8),
+        "base_force": ("<f8", effort),
+    }
+    dtype = np.dtype(
+        {
+            "names": list(fields),
+            "formats": [f[0] for f in fields.values()],
+            "offsets": [f[1] for f in fields.values()],
+            "itemsize": size,
+        }
+    )
+    records = np.frombuffer(data, dtype=dtype)
+    values = np.empty((len(messages), 6))
+    values[:, 0] = records["sec"] + records["nanosec"] * 1e-9
+    for column, name in enumerate(("q1", "q1_dot", "q2", "q2_dot", "base_force"), start=1):
+        values[:, column] = records[name]
+    return values

@@ -16,7 +16,7 @@ import numpy as np
 from vines_msgs_py import topics
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_msgs_py.params import RigParameters
-from vines_ros.bag.cdr_views import cdr_decoders
+from vines_ros.bag.cdr_views import cdr_decoders, decode_states
 from vines_ros.bag.errors import BagError, NotAVinesRunError
 from vines_ros.bag.mcap_records import McapChannel
 from vines_ros.bag.reading import scan_bag
@@ -52,7 +52,8 @@ class RunAssembler:
 
     def __init__(self) -> None:
         self.description: dict[str, Any] | None = None
-        self.samples: list[topics.JointSample] = []
+        self._samples: list[topics.JointSample] = []  # decoded one by one, after _blocks
+        self._blocks: list[np.ndarray] = []  # (n, 6) arrays in SAMPLE_FIELDS order
         self.impacts: list[dict[str, float]] = []
         self.segments: list[ExcitationSegment] = []
         self.plant_events = 0
@@ -74,7 +75,7 @@ class RunAssembler:
                 raise ValueError("the description is not a JSON object")
             self.description = description
         elif topic == topics.STATE.name:
-            self.samples.append(topics.decode_state(msg))
+            self._samples.append(topics.decode_state(msg))
         elif topic == topics.PLANT_EVENTS.name:
             self.plant_events += 1
             record = topics.decode_record(msg)
@@ -91,6 +92,30 @@ class RunAssembler:
                 self.segments.append(
                     ExcitationSegment(*(fields[f"segment.{n}"] for n in topics.SEGMENT_FIELDS))
                 )
+
+    def add_sample_values(self, values: np.ndarray) -> None:
+        """State samples decoded in bulk: an (n, 6) array in ``JointSample`` field order,
+        after the samples added so far."""
+        self._flush_samples()
+        self._blocks.append(np.asarray(values, dtype=float).reshape(-1, len(SAMPLE_FIELDS)))
+
+    def _flush_samples(self) -> None:
+        if self._samples:
+            self._blocks.append(np.array(self._samples, dtype=float))
+            self._samples = []
+
+    def sample_values(self) -> np.ndarray:
+        """Every state sample in arrival order, an (n, 6) array in ``JointSample`` order."""
+        self._flush_samples()
+        if len(self._blocks) != 1:
+            empty = np.empty((0, len(SAMPLE_FIELDS)))
+            self._blocks = [np.concatenate(self._blocks) if self._blocks else empty]
+        return self._blocks[0]
+
+    @property
+    def samples(self) -> list[topics.JointSample]:
+        """The state samples as ``JointSample`` tuples (arrival order)."""
+        return [topics.JointSample(*row) for row in self.sample_values().tolist()]
 
     def rig(self) -> RigParameters:
         if self.description is None or "rig" not in self.description:
@@ -190,11 +215,11 @@ class RunAssembler:
                 f"no plant events ({topics.PLANT_EVENTS.name}): the excitation, the release "
                 "and the impacts of the run are unknown"
             )
-        if len(self.samples) < 3:
+        values = self.sample_values()
+        if len(values) < 3:
             raise NotAVinesRunError(
-                f"only {len(self.samples)} state samples (/vines/plant/state): nothing to analyse"
+                f"only {len(values)} state samples (/vines/plant/state): nothing to analyse"
             )
-        values = np.array(self.samples, dtype=float)
         self.check_samples(values)
         t = values[:, 0]
         release, amplitude = self._release_and_amplitude()
@@ -242,25 +267,45 @@ def read_run(path: str | Path) -> RunAssembler:
     run = RunAssembler()
     checked: set[int] = set()
     decoders = cdr_decoders()
+    states: list[bytes] = []  # decoded together once the bag is read (decode_states)
+    state_times: list[int] = []
 
-    def add(channel: McapChannel, log_time: int, data: bytes) -> None:
-        if channel.topic not in ANALYSED:
-            return
+    def decode(channel: McapChannel, log_time: int, data: bytes) -> None:
         try:
-            if channel.id not in checked:
-                _check_channel(channel, path)
-                checked.add(channel.id)
             try:
                 msg = decoders[channel.msgtype](data)
             except (ValueError, UnicodeDecodeError) as exc:
                 raise BagError(f"a {channel.topic} message does not decode: {exc}") from None
             run.add(channel.topic, msg)
-        except NotAVinesRunError:
-            raise
         except BagError as exc:
             raise BagError(f"bag {path}: {exc} (log time {seconds_text(log_time)} s)") from None
 
+    def add(channel: McapChannel, log_time: int, data: bytes) -> None:
+        if channel.topic not in ANALYSED:
+            return
+        if channel.id not in checked:
+            _check_channel(channel, path)
+            checked.add(channel.id)
+        if channel.topic == topics.STATE.name:
+            states.append(data)
+            state_times.append(log_time)
+        else:
+            decode(channel, log_time, data)
+
     _, scans = scan_bag(path, add)
+    if states:
+        # The first sample is decoded field by field and checked; the rest in bulk if they
+        # share its layout, else one by one as before (naming the first that fails).
+        state_channel = next(
+            c for scan in scans for c in scan.channels.values() if c.topic == topics.STATE.name
+        )
+        decode(state_channel, state_times[0], states[0])
+        values = decode_states(states, decoders[topics.STATE.type_name])
+        if values is not None:
+            run.add_sample_values(values[1:])
+        else:
+            for log_time, data in zip(state_times[1:], states[1:], strict=True):
+                decode(state_channel, log_time, data)
     channels = [c for scan in scans for c in scan.channels.values()]
     for channel in channels:
         if channel.topic in ANALYSED:

@@ -15,8 +15,9 @@ import atexit
 import contextlib
 import io
 import os
+import struct
 import weakref
-from collections import Counter
+from collections import Counter, defaultdict
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -78,6 +79,74 @@ def _yaml_text(value: Any) -> str:
     import yaml
 
     return yaml.safe_dump(value, sort_keys=False, default_flow_style=False)
+
+
+_MESSAGE_RECORD = struct.Struct("<BQHIQQ")
+"""An MCAP Message record's head: opcode 0x05, record length, channel id, sequence, log time,
+publish time; the message bytes follow."""
+_MESSAGE_FIELDS = _MESSAGE_RECORD.size - 9  # the record length counts from the channel id
+
+
+class _ChunkRecords:
+    """The chunk being built, in place of the ``mcap`` writer's ``ChunkBuilder`` (same
+    interface; the writer still closes, compresses, checksums and indexes the chunk): a
+    message record is appended as one precomputed struct head and its bytes, without the
+    ``Message`` object and the per-field stream writes of ``ChunkBuilder.add_message``."""
+
+    def __init__(self) -> None:
+        from mcap.data_stream import RecordBuilder
+
+        self._definitions = RecordBuilder()
+        self.buffer = bytearray()
+        self.message_indices: dict[int, Any] = {}
+        self.message_start_time = 0
+        self.message_end_time = 0
+        self.num_messages = 0
+
+    @property
+    def count(self) -> int:
+        return len(self.buffer)
+
+    def end(self) -> bytes:
+        data = bytes(self.buffer)
+        self.buffer.clear()
+        return data
+
+    def add_channel(self, channel: Any) -> None:
+        channel.write(self._definitions)
+        self.buffer += self._definitions.end()
+
+    def add_schema(self, schema: Any) -> None:
+        schema.write(self._definitions)
+        self.buffer += self._definitions.end()
+
+    def add_message(self, message: Any) -> None:
+        self.add(message.channel_id, message.log_time, message.data)
+
+    def add(self, channel_id: int, log_time: int, data: bytes | memoryview) -> None:
+        buffer = self.buffer
+        index = self.message_indices.get(channel_id)
+        if index is None:
+            from mcap.records import MessageIndex
+
+            index = self.message_indices[channel_id] = MessageIndex(channel_id, [])
+        index.records.append((log_time, len(buffer)))
+        buffer += _MESSAGE_RECORD.pack(
+            0x05, _MESSAGE_FIELDS + len(data), channel_id, 0, log_time, log_time
+        )
+        buffer += data
+        if self.num_messages == 0:
+            self.message_start_time = self.message_end_time = log_time
+        elif log_time < self.message_start_time:
+            self.message_start_time = log_time
+        elif log_time > self.message_end_time:
+            self.message_end_time = log_time
+        self.num_messages += 1
+
+    def reset(self) -> None:
+        self.buffer.clear()
+        self.message_indices = {}
+        self.message_start_time = self.message_end_time = self.num_messages = 0
 
 
 class _ChunkStream(io.BufferedWriter):
@@ -148,6 +217,14 @@ class BagWriter:
         """metadata.yaml's ``custom_data``; also an MCAP metadata record, written at once (a
         killed writer's file keeps it) and again at the close if it changed."""
         self.closed = False
+        # Messages go straight into our chunk builder; mcap's writer closes the chunks and
+        # writes every other record. Its statistics are set from our counts before the
+        # summary (:meth:`_sync_statistics`).
+        self._chunk: _ChunkRecords | None = None
+        if hasattr(self._mcap, "_Writer__chunk_builder"):  # mcap 1.x: the builder it uses
+            self._chunk = _ChunkRecords()
+            self._mcap._Writer__chunk_builder = self._chunk  # type: ignore[attr-defined]
+            self._finalize_chunk = self._mcap._Writer__finalize_chunk  # type: ignore[attr-defined]
         _OPEN_WRITERS.add(self)
         self._guarded(self._mcap.start, "ros2", f"vines mcap-python/{mcap_version}")
         self._custom_written = dict(self.custom_data)
@@ -219,14 +296,33 @@ class BagWriter:
         """Append one serialized message; closes the chunk once it exceeds ``chunk_bytes``."""
         if not 0 <= log_time_ns < 2**63:
             raise BagError(f"log time {log_time_ns} ns of a {connection.topic} message is < 0")
-        with UNINTERRUPTED:
-            self._guarded(
-                self._mcap.add_message, connection.channel_id, log_time_ns, data, log_time_ns
-            )
-            self._counts[connection.channel_id] += 1
+        if self.closed or self._failure is not None:
+            raise BagError(f"bag {self.path} is closed")
+        channel_id = connection.channel_id
+        with UNINTERRUPTED:  # the record is appended whole, and counted, or not at all
+            chunk = self._chunk
+            if chunk is None:
+                self._guarded(self._mcap.add_message, channel_id, log_time_ns, data, log_time_ns)
+            else:
+                chunk.add(channel_id, log_time_ns, data)
+                if len(chunk.buffer) > self.chunk_bytes:
+                    self._guarded(self._finalize_chunk)
+            self._counts[channel_id] += 1
             if self._first_ns is None or log_time_ns < self._first_ns:
                 self._first_ns = log_time_ns
-            self._last_ns = max(self._last_ns, log_time_ns)
+            if log_time_ns > self._last_ns:
+                self._last_ns = log_time_ns
+
+    def _sync_statistics(self) -> None:
+        """The summary's Statistics record from our counts (messages bypass mcap's
+        ``add_message``, which would have kept them)."""
+        if self._chunk is None:
+            return
+        statistics = self._mcap._Writer__statistics  # type: ignore[attr-defined]
+        statistics.message_count = sum(self._counts.values())
+        statistics.channel_message_counts = defaultdict(int, self._counts)
+        statistics.message_start_time = self._first_ns or 0
+        statistics.message_end_time = self._last_ns
 
     def flush(self) -> None:
         """Close the pending chunk (if it holds any message) and hand it to the OS."""
@@ -255,6 +351,7 @@ class BagWriter:
                     if self.custom_data != self._custom_written:
                         record = dict(self.custom_data)
                         self._guarded(self._mcap.add_metadata, CUSTOM_DATA_RECORD, record)
+                    self._sync_statistics()
                     self._guarded(self._mcap.finish)
                     self._file.flush()
                     os.fsync(self._file.fileno())

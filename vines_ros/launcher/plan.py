@@ -45,6 +45,8 @@ class RunPlan:
     nodes: tuple[str, ...] = ("plant",)
     record_dir: Path | None = None
     watchdog_timeout: float | None = None
+    realtime_priority: int | None = None
+    """The plant's SCHED_FIFO priority in real time (None: the node's default; 0: none)."""
     startup_timeout: float = 20.0
     run_id: str = field(default_factory=new_run_id)
     """Carried by every message of the run; messages without it are dropped and counted."""
@@ -91,6 +93,8 @@ class RunPlan:
             params["wait_for"] = format_wait_for(self.wait_for(role)) or [""]
         if role == "plant" and self.watchdog_timeout is not None:
             params["watchdog_timeout"] = self.watchdog_timeout
+        if role == "plant" and self.realtime_priority is not None:
+            params["realtime_priority"] = self.realtime_priority
         if role == "analyzer":
             params["record_dir"] = str(self.record_dir)
         else:  # the validated scene itself, key by key: nothing to re-read
