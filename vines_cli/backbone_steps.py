@@ -136,20 +136,8 @@ def backbone_steps_figure(results: dict, rig):
         ls=fs.LINESTYLES["unstable"],
         label=r"theory (66), right, $> \tilde{C}_{\max}$",
     )
-    ax.axhline(
-        c2_max,
-        color=fs.COLOURS["threshold_max"],
-        ls=fs.LINESTYLES["threshold"],
-        lw=1,
-        label=rf"$\tilde{{C}}_{{\max}} = {c2_max:.4f}$ (56)",
-    )
-    ax.axhline(
-        c2_min,
-        color=fs.COLOURS["threshold_min"],
-        ls=fs.LINESTYLES["threshold"],
-        lw=1,
-        label=rf"$\tilde{{C}}_{{\min}} = {c2_min:.4f}$ (48)",
-    )
+    fs.threshold_line(ax, "max", c2_max, rf"$\tilde{{C}}_{{\max}} = {c2_max:.4f}$ (56)")
+    fs.threshold_line(ax, "min", c2_min, rf"$\tilde{{C}}_{{\min}} = {c2_min:.4f}$ (48)")
     edge = {"displacement": fs.COLOURS["pll"], "force": fs.COLOURS["excitation"]}
     for (ref, points), marker in zip(results.items(), ("o", "s"), strict=False):
         for symmetric in (True, False):

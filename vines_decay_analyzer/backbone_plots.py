@@ -125,7 +125,8 @@ def _sim_projection(report: BackboneReport, data: DecayData):
     imp = data.impacts
     late = imp.t >= report.release_time
     fig, ax = fs.new_figure((9, 5.5))
-    b_min, c2_min, c2_max = theory.B_min(R), theory.C2_min(R), theory.C2_max(R)
+    b_min = float(theory.B_min(R))
+    c2_min, c2_max = float(theory.C2_min(R)), float(theory.C2_max(R))
     peak_t = np.array([p.t for p in report.points])
     peak_C2 = np.array([p.C2 for p in report.points])
     peak_Omega = np.array([p.Omega for p in report.points])
@@ -153,12 +154,8 @@ def _sim_projection(report: BackboneReport, data: DecayData):
             mew=2,
             label="first impact after release",
         )
-    ax.axhline(
-        c2_min, color=fs.COLOURS["threshold_min"], ls=":", lw=1.0, label=C2_MIN_LABEL % c2_min
-    )
-    ax.axhline(
-        c2_max, color=fs.COLOURS["threshold_max"], ls=":", lw=1.0, label=C2_MAX_LABEL % c2_max
-    )
+    fs.threshold_line(ax, "min", c2_min, C2_MIN_LABEL % c2_min)
+    fs.threshold_line(ax, "max", c2_max, C2_MAX_LABEL % c2_max)
     ax.axvline(b_min, color="gray", ls="-.", lw=1.0, label=rf"$B_{{\min}} = {b_min:.3f}$ (48)")
     ax.set_xlim(0.0, B_max)
     ax.set_ylim(0.0, top)
@@ -228,9 +225,7 @@ def _backbone(report: BackboneReport, data: DecayData):
             label="stepped-PLL reference",
         )
         shown_sigma.extend(ref[:, 1])
-    ax.axhline(
-        c2_min, color=fs.COLOURS["threshold_min"], ls=":", lw=1.0, label=C2_MIN_LABEL % c2_min
-    )
+    fs.threshold_line(ax, "min", c2_min, C2_MIN_LABEL % c2_min)
     ax.plot([], [], " ", label=_residual_label(report))
     fs.fit_limits(ax, "x", right, shown_sigma, margin=0.08)
     ax.set_ylim(0.0, top)
@@ -265,9 +260,7 @@ def _squared_envelope(report: BackboneReport, data: DecayData):
         ax.plot(pt - report.release_time, C2, ls="none", ms=4, mfc="none", **style)
         shown.append(C2)
     c2_min = float(theory.C2_min(report.R))
-    ax.axhline(
-        c2_min, color=fs.COLOURS["threshold_min"], ls=":", lw=1.0, label=C2_MIN_LABEL % c2_min
-    )
+    fs.threshold_line(ax, "min", c2_min, C2_MIN_LABEL % c2_min)
     if report.active_end_time is not None:
         end = report.active_end_time - report.release_time
         ax.axvspan(
@@ -334,9 +327,7 @@ def _envelope_models(report: BackboneReport, data: DecayData):
         t_end = max(t_end, float(t[-1]))
     if t_end > 0.0:
         ax.set_xlim(0.0, t_end)
-    ax.axhline(
-        c2_min, color=fs.COLOURS["threshold_min"], ls=":", lw=1.0, label=C2_MIN_LABEL % c2_min
-    )
+    fs.threshold_line(ax, "min", c2_min, C2_MIN_LABEL % c2_min)
     ax.set_ylim(0.0, 1.1 * max(report.C2_at_release, c2_min, *C2))
     ax.set_xlabel(fs.label("t_release"))
     ax.set_ylabel(fs.label("C2"))

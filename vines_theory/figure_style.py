@@ -171,6 +171,18 @@ def _finite(values: Iterable[Any]) -> np.ndarray:
     return data[np.isfinite(data)]
 
 
+def threshold_line(ax, which: Literal["min", "max"], value: float, label: str | None = None):
+    """A horizontal threshold at ``value``: C̃_min (activation, 48) or C̃_max (stability
+    border, 56), in their colour and the threshold line style."""
+    return ax.axhline(
+        value,
+        color=COLOURS[f"threshold_{which}"],
+        ls=LINESTYLES["threshold"],
+        lw=1.0,
+        label=label,
+    )
+
+
 def fit_limits(
     ax, axis: Literal["x", "y"], *values: Any, margin: float = 0.05, include_zero: bool = False
 ) -> tuple[float, float] | None:

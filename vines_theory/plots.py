@@ -82,20 +82,8 @@ def _rig_backbone(ax, R: float) -> None:
                 lw=2,
                 label=_branch_label(branch, is_stable) if drawn else None,
             )
-    ax.axhline(
-        c2_min,
-        color=fs.COLOURS["threshold_min"],
-        ls=fs.LINESTYLES["threshold"],
-        lw=1,
-        label=r"activation threshold $\tilde{C}_{\min}$ (48)",
-    )
-    ax.axhline(
-        c2_max,
-        color=fs.COLOURS["threshold_max"],
-        ls=fs.LINESTYLES["threshold"],
-        lw=1,
-        label=r"upper stability border $\tilde{C}_{\max}$ (56)",
-    )
+    fs.threshold_line(ax, "min", c2_min, r"activation threshold $\tilde{C}_{\min}$ (48)")
+    fs.threshold_line(ax, "max", c2_max, r"upper stability border $\tilde{C}_{\max}$ (56)")
 
 
 @fs.styled
