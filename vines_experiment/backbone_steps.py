@@ -12,15 +12,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import asdict, dataclass
+from typing import TYPE_CHECKING
 
 import vines_theory as theory
-from vines_experiment.closed_loop import PLLController, closed_loop_step, pll_scene
-from vines_experiment.plant_driver import PlantDriver
-from vines_experiment.regime import impact_regime
-from vines_msgs_py.events import PlantEvent
-from vines_msgs_py.params import FIG9_NORMALIZED_STATE, RigParameters
-from vines_msgs_py.state import PlantState
-from vines_pll_node.config import PLLConfig, replace
+
+if TYPE_CHECKING:  # the loop's modules are imported by stepped_backbone: the CLI's parser
+    from vines_msgs_py.events import PlantEvent  # only needs the defaults below
+    from vines_msgs_py.params import RigParameters
+    from vines_msgs_py.state import PlantState
+    from vines_pll_node.config import PLLConfig
 
 DEFAULT_G = (2.0, 1.6, 1.3, 1.1, 1.0, 0.96)
 UNBOUNDED_S = 1e9
@@ -71,6 +71,13 @@ def stepped_backbone(
     ``config`` defaults to the default preset with the backbone settle tolerance; it is used
     without release. ``initial`` defaults to the Fig. 9 initial conditions.
     """
+    from vines_experiment.closed_loop import PLLController, closed_loop_step, pll_scene
+    from vines_experiment.plant_driver import PlantDriver
+    from vines_experiment.regime import impact_regime
+    from vines_msgs_py.params import FIG9_NORMALIZED_STATE
+    from vines_msgs_py.state import PlantState
+    from vines_pll_node.config import PLLConfig, replace
+
     base = config if config is not None else PLLConfig(settle_tolerance=BACKBONE_SETTLE_TOLERANCE)
     config = replace(base, phase_reference=phase_reference, release_on_settle=False)
     state = (
