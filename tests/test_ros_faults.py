@@ -265,6 +265,7 @@ def test_a_second_run_on_a_reserved_domain_is_refused(tmp_path):
         (["--watchdog-timeout", "nan"], {}, "--watchdog-timeout must be finite"),
         (["--watchdog-timeout", "-1"], {}, "--watchdog-timeout must be >= 0"),
         (["--real-time-factor", "inf"], {}, "--real-time-factor must be finite"),
+        (["--realtime-priority", "100"], {}, "--realtime-priority must lie in 0-99"),
     ],
 )
 def test_bad_run_arguments_are_one_line_and_exit_2(args, env, message, monkeypatch, capsys):

@@ -28,7 +28,9 @@ def headless(scene):
 def cli_args(**overrides) -> argparse.Namespace:
     """The ``vines run`` arguments plan_for_scene reads, with their defaults."""
     values = {"record": None, "mode": "lockstep", "real_time_factor": 1.0}
-    return argparse.Namespace(**{**values, "watchdog_timeout": None, **overrides})
+    return argparse.Namespace(
+        **{**values, "watchdog_timeout": None, "realtime_priority": None, **overrides}
+    )
 
 
 def ros_run(ros, tmp_path, scene):

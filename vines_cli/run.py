@@ -82,9 +82,8 @@ def plan_for_scene(scene: Scene, args) -> RunPlan:
     bounded_number("--real-time-factor", args.real_time_factor, RunError, exclusive=True)
     if args.watchdog_timeout is not None:
         bounded_number("--watchdog-timeout", args.watchdog_timeout, RunError, unit="s")
-    priority = getattr(args, "realtime_priority", None)
-    if priority is not None and not 0 <= priority <= 99:
-        raise RunError(f"--realtime-priority must lie in 0-99, got {priority}")
+    if args.realtime_priority is not None and not 0 <= args.realtime_priority <= 99:
+        raise RunError(f"--realtime-priority must lie in 0-99, got {args.realtime_priority}")
     return RunPlan(
         scene=scene,
         mode=args.mode,
@@ -92,7 +91,7 @@ def plan_for_scene(scene: Scene, args) -> RunPlan:
         nodes=tuple(nodes),
         record_dir=Path(args.record).resolve() if args.record else None,
         watchdog_timeout=args.watchdog_timeout,
-        realtime_priority=getattr(args, "realtime_priority", None),
+        realtime_priority=args.realtime_priority,
     )
 
 

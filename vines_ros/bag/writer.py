@@ -295,7 +295,10 @@ class BagWriter:
     def write(self, connection: BagTopic, log_time_ns: int, data: bytes | memoryview) -> None:
         """Append one serialized message; closes the chunk once it exceeds ``chunk_bytes``."""
         if not 0 <= log_time_ns < 2**63:
-            raise BagError(f"log time {log_time_ns} ns of a {connection.topic} message is < 0")
+            raise BagError(
+                f"log time {log_time_ns} ns of a {connection.topic} message lies outside "
+                "[0, 2**63) ns"
+            )
         if self.closed or self._failure is not None:
             raise BagError(f"bag {self.path} is closed")
         channel_id = connection.channel_id
