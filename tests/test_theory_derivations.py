@@ -204,3 +204,56 @@ def test_113_115_damping_ratios():
             0.5 * rig.epsilon * (alpha - rig.lam), rel=1e-12
         )
         assert total == pytest.approx(th.D_LO(rig.epsilon, rig.lam) + th.D_NES(rig.epsilon, r_val))
+
+
+@pytest.mark.parametrize(
+    "a, b, c",
+    [
+        (2.3, 1.1, 0.4),  # Δ = b² - 4ac < 0 (the paper's rigs)
+        (0.5, 3.0, 0.2),  # Δ > 0
+        (1.0, 2.0, 1.0),  # Δ = 0
+        (1.0, 2.0, 1.0 + 1e-12),  # Δ just below 0: the series branch
+        (1e-3, 0.5, 1e-4),  # a << b (no rig: k2/k1 < 2): the two terms nearly cancel
+    ],
+)
+def test_closed_form_time_to_threshold_against_extended_precision(a, b, c):
+    """F(s) = ∫_0^s 2u du / (a u² + b u + c) (the separable (97)) against 30-digit quadrature,
+    to round-off: the two terms of the closed form are about b s / (a c) each, so the error
+    bound is a few ulps of that (below F's own ulps for every rig, where b/a is bounded)."""
+    from vines_theory.closed_form import _elapsed_to_threshold
+
+    mpmath.mp.dps = 30
+    for s in (1e-6, 0.01, 0.3, 0.8, 3.0):
+        exact = float(mpmath.quad(lambda u: 2 * u / (a * u**2 + b * u + c), [0, s]))
+        got = float(_elapsed_to_threshold(np.asarray(s), a, b, c))
+        bound = 1e-12 * exact + 8 * np.finfo(float).eps * (b * s / (a * c))
+        assert abs(got - exact) <= bound, (s, got, exact)
+
+
+def test_decay_numerical_is_exact_to_round_off():
+    """The closed-form inversion of (97) against 30-digit quadrature, tighter than DOP853's."""
+    mpmath.mp.dps = 30
+    for r_val, lam_v in ((0.2121, 1.4274), (0.6, 0.05), (0.02, 3.0)):
+        k = {n: mpmath.mpf(v) for n, v in th.k_coefficients(r_val, lam_v).items()}
+        c_min = mpmath.mpf(th.C2_min(r_val))
+        c0 = c_min + mpmath.mpf("0.4")
+
+        def elapsed(c2, k=k, c_min=c_min, c0=c0):
+            speed = lambda c: k["k1"] * c + k["k2"] * mpmath.sqrt(c - c_min) + k["k3"]  # noqa: E731
+            return mpmath.quad(lambda c: 1 / speed(c), [c2, c0])
+
+        end = th.active_phase_end(float(c0), r_val, lam_v)
+        assert end == pytest.approx(float(elapsed(c_min)), rel=1e-13)
+        targets = [c_min + mpmath.mpf(x) for x in ("0.3", "0.1", "1e-3", "1e-8")]
+        times = [float(elapsed(t)) for t in targets]
+        got = th.decay_numerical(times, float(c0), r_val, lam_v)
+        assert got == pytest.approx([float(t) for t in targets], rel=1e-12)
+
+
+def test_the_closed_form_decay_is_well_conditioned_for_every_rig():
+    """k2/k1 < 2 for every R in (0, 1] (largest at λ = 0): the closed form's two terms never
+    cancel by more than a factor of about 2/s0."""
+    R = np.linspace(1e-6, 1.0, 5001)
+    for lam in (0.0, 0.01, 1.4274):
+        k = th.k_coefficients(R, lam)
+        assert np.all(k["k2"] / k["k1"] < 2.0)

@@ -17,7 +17,7 @@ exist (a SIM point below C̃_min, a branch without resonance) the result is NaN,
 from __future__ import annotations
 
 import math
-from typing import Literal, Protocol, cast
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -455,13 +455,6 @@ def decay_linear(tau1: ArrayLike, C2_0: ArrayLike, R: ArrayLike, lam: ArrayLike)
     return _out(C2_0 - _threshold_speed(R, lam) * tau1)
 
 
-def _active_decay_rhs(C2: float, R: float, lam: float) -> float:
-    """D1 C̃ of the free flow on the right branch (96)/(97)."""
-    k = k_coefficients(R, lam)
-    excess = max(C2 - float(C2_min(R)), 0.0)
-    return float(-k["k1"] * C2 - k["k2"] * math.sqrt(excess) - k["k3"])
-
-
 def _check_active_start(C2_0: float, R: float) -> float:
     C2_0 = float(_array("C2_0", C2_0, 0.0))
     c2_min = float(C2_min(R))
@@ -470,73 +463,76 @@ def _check_active_start(C2_0: float, R: float) -> float:
     return C2_0
 
 
-class _TerminalEvent(Protocol):
-    """An event function for solve_ivp; ``terminal``: integration stops at its first zero."""
+def _active_decay_speed(R: float, lam: float) -> tuple[float, float, float]:
+    """(a, b, c) of the free decay (97) in s = sqrt(C̃ - C̃_min): with C̃ = C̃_min + s², (97)
+    D1 C̃ = -k1 C̃ - k2 s - k3 becomes 2 s D1 s = -(a s² + b s + c), a = k1, b = k2 and
+    c = k1 C̃_min + k3 = α̃ C̃_min - K̃ (the flow speed at the threshold)."""
+    k = k_coefficients(R, lam)
+    a, b = float(k["k1"]), float(k["k2"])
+    return a, b, a * float(C2_min(R)) + float(k["k3"])
 
-    terminal: bool
 
-    def __call__(self, t: float, y: Array) -> float: ...
+def _elapsed_to_threshold(s: Array, a: float, b: float, c: float) -> Array:
+    """F(s) = ∫_0^s 2u du / (a u² + b u + c): the slow time the decay (97) takes from
+    C̃_min + s² down to C̃_min (a, c > 0, b >= 0, so the denominator is positive for u >= 0).
 
-
-def _solve_active_decay(C2_0: float, R: float, lam: float, tau1_end: float, **options):
-    """DOP853 solution of (97) from C̃_0 on [0, tau1_end]; ``options`` go to solve_ivp."""
-    from scipy.integrate import solve_ivp
-
-    return solve_ivp(
-        lambda _t, y: [_active_decay_rhs(y[0], R, lam)],
-        (0.0, tau1_end),
-        [C2_0],
-        method="DOP853",
-        rtol=1e-12,
-        atol=1e-14,
-        **options,
-    )
+    2u/D = D'/(a D) - (b/a)/D gives F = ln(D(s)/c)/a - (b/a) G(s) with
+    G(s) = ∫_0^s du/D = 2 z g(Δ z²), z = s/(b s + 2c), Δ = b² - 4ac and g(x) = atanh(√x)/√x
+    (Δ > 0), atan(√-x)/√-x (Δ < 0), 1 (Δ = 0): one expression for the three cases, without
+    the cancellations of the textbook log/arctan forms. The two terms are about b s/(a c) each,
+    so F is exact to a few ulps of that; for every rig b/a = k2/k1 < 2 (its maximum, at λ = 0,
+    over R in (0, 1]), which keeps F(s0) exact to round-off (tests/test_theory_derivations.py)."""
+    z = s / (b * s + 2.0 * c)
+    x = (b * b - 4.0 * a * c) * z * z
+    root = np.sqrt(np.abs(x))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        g = np.where(x > 0.0, np.arctanh(root), np.arctan(root)) / root
+    g = np.where(root < 1e-8, 1.0 + x / 3.0, g)  # the series near x = 0
+    return np.log1p((a * s + b) * s / c) / a - (b / a) * 2.0 * z * g
 
 
 def active_phase_end(C2_0: float, R: float, lam: float) -> float:
     """Slow time τ1 at which the free decay (97) from C̃_0 reaches C̃_min (scalar).
 
     For R > 0 the flow speed at C̃_min is α̃ C̃_min - K̃ > 0, so the threshold is reached in
-    finite time, bounded by the linear estimate (C̃_0 - C̃_min)/(α̃ C̃_min - K̃). For R = 0
+    finite time, F(sqrt(C̃_0 - C̃_min)) in closed form (:func:`_elapsed_to_threshold`). For R = 0
     (elastic impacts, r = 1) C̃_min = 0 and (97) is D1 C̃ = -λ C̃: the result is inf.
     """
     C2_0 = _check_active_start(C2_0, R)
-    c2_min = float(C2_min(R))
-    if C2_0 == c2_min:
-        return 0.0
-    rate = float(_threshold_speed(R, lam))
-    if rate <= 0.0:
+    a, b, c = _active_decay_speed(R, lam)
+    if c <= 0.0:
         return math.inf
-
-    def reaches_threshold(_t: float, y: Array) -> float:
-        return y[0] - c2_min
-
-    event = cast(_TerminalEvent, reaches_threshold)  # solve_ivp reads the attribute set here
-    event.terminal = True
-    bound = (C2_0 - c2_min) / rate
-    solution = _solve_active_decay(C2_0, R, lam, 2.0 * bound, events=event)
-    return float(solution.t_events[0][0])
+    s0 = math.sqrt(C2_0 - float(C2_min(R)))
+    return float(_elapsed_to_threshold(np.asarray(s0), a, b, c))
 
 
 def decay_numerical(tau1: ArrayLike, C2_0: float, R: float, lam: float) -> Array | float:
-    """Numerical envelope C̃(τ1) of the free decay on the right SIM branch (96)/(97).
+    """Envelope C̃(τ1) of the free decay on the right SIM branch (96)/(97), exact.
 
-    Integrated with DOP853 (rtol 1e-12) from C̃(0) = C̃_0 >= C̃_min. This is the active-NES phase
-    only (phase A of Fig. 15): the flow leaves the SIM at C̃_min, at τ1 = :func:`active_phase_end`,
-    and the entries of ``tau1`` after that are NaN by design. ``tau1`` must be >= 0.
+    (97) is separable: τ1(C̃) = F(s0) - F(s) with s = sqrt(C̃ - C̃_min) in closed form
+    (:func:`_elapsed_to_threshold`); C̃(τ1) inverts it by bisection in s to the last bit (F
+    increases with s). From C̃(0) = C̃_0 >= C̃_min; this is the active-NES phase only (phase A
+    of Fig. 15): the flow leaves the SIM at C̃_min, at τ1 = :func:`active_phase_end`, and the
+    entries of ``tau1`` after that are NaN by design. ``tau1`` must be >= 0. For R = 0
+    (C̃_min = 0, D1 C̃ = -λ C̃): C̃_0 e^{-λ τ1}.
     """
     tau1 = _array("tau1", tau1, 0.0)
     C2_0 = _check_active_start(C2_0, R)
-    end = active_phase_end(C2_0, R, lam)
-    result = np.full(tau1.shape, np.nan)
-    inside = tau1 <= end
-    times, where = np.unique(tau1[inside], return_inverse=True)
-    if times.size and times[-1] > 0.0:
-        solution = _solve_active_decay(C2_0, R, lam, times[-1], t_eval=times)
-        result[inside] = solution.y[0][where]
-    elif times.size:  # only tau1 = 0 requested
-        result[inside] = C2_0
-    return _out(result)
+    a, b, c = _active_decay_speed(R, lam)
+    if c <= 0.0:  # R = 0: k2 = k3 = 0, C̃_min = 0, a linear decay
+        return _out(C2_0 * np.exp(-a * tau1))
+    c2_min = float(C2_min(R))
+    s0 = math.sqrt(C2_0 - c2_min)
+    end = float(_elapsed_to_threshold(np.asarray(s0), a, b, c))
+    target = end - tau1  # F(s) at the requested times
+    low, high = np.zeros(tau1.shape), np.full(tau1.shape, s0)
+    for _ in range(64):  # halves [0, s0] to below one ulp of s0
+        middle = 0.5 * (low + high)
+        above = _elapsed_to_threshold(middle, a, b, c) > target
+        high, low = np.where(above, middle, high), np.where(above, low, middle)
+    result = c2_min + (0.5 * (low + high)) ** 2
+    result = np.where(tau1 == 0.0, C2_0, result)
+    return _out(np.where(tau1 <= end, result, np.nan))
 
 
 # --- displacement of the primary mass, Eqs. (106)-(112) --------------------------------------
