@@ -127,6 +127,18 @@ def test_live_analysis_equals_replay_of_the_bag(ros, messages, tmp_path):
     assert any(p["regime"] == "active" for p in live["points"])
 
 
+def publish_states(ros, node, n):
+    """Publish ``n`` joint states 1 ms apart (t = 0, 1, ... ms) once the recorder listens."""
+    publisher = node.create_publisher(
+        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
+    )
+    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
+    for k in range(n):
+        publisher.publish(
+            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
+        )
+
+
 def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
     """The publisher says (end event counts) it sent 5 where 3 arrived: a gap of 2."""
     import rclpy
@@ -135,14 +147,7 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
 
     node = ros.add(rclpy.create_node("recorder_only", context=ros.context))
     recorder = Recorder(node, tmp_path / "bag", [topics.STATE])
-    publisher = node.create_publisher(
-        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
-    )
-    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
-    for k in range(3):
-        publisher.publish(
-            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
-        )
+    publish_states(ros, node, 3)
     count = recorder.counts[topics.STATE.name]
     assert ros.spin_until(lambda: count.received == 3, 10.0)
     recorder.expect_published({topics.STATE.name: 5})
@@ -186,14 +191,7 @@ def test_the_accept_hook_keeps_refused_messages_out_of_the_bag_and_counts_them(r
         tap=lambda topic, data: tapped.append(data),
         tapped=[topics.STATE.name],
     )
-    publisher = node.create_publisher(
-        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
-    )
-    assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
-    for k in range(6):
-        publisher.publish(
-            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
-        )
+    publish_states(ros, node, 6)
     count = recorder.counts[topics.STATE.name]
     assert ros.spin_until(lambda: count.received + count.rejected == 6, 10.0)
     report = recorder.close()

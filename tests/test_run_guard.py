@@ -51,6 +51,9 @@ def test_an_empty_run_id_adopts_the_first_description():
     guard = RunGuard("")
     name = topics.PLANT_EVENTS.name
     assert not guard.accepts(name, record("abc"))  # nobody named the run yet
+    for bad in ("x" * 65, "Not Lower", "\u00e9t\u00e9"):  # not a run id: never adopted
+        assert not guard.accepts(topics.DESCRIPTION.name, description(bad))
+        assert guard.adopting
     assert guard.accepts(topics.DESCRIPTION.name, description("abc"))
     assert guard.run_id == "abc"
     assert guard.accepts(name, record("abc"))

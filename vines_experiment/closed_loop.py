@@ -77,14 +77,13 @@ def closed_loop_step(
     driver: PlantDriver, controller: PLLController, n: int, with_samples: bool = True
 ) -> Step:
     """Control step n: advance -> measure -> command -> apply -> end rule."""
-    t_n = driver.control_time(n)
-    interval = driver.advance(min(t_n, driver.t_limit), with_samples)
-    if t_n > driver.t_limit:  # the scene's end lies between control instants
+    interval = driver.advance_to_control_instant(n, with_samples)
+    if not driver.on_grid(n):  # the scene's end lies between control instants
         driver.stop_reason = "duration"
         return Step(interval, None, "duration")
     command = controller.command(n, driver.measurement())
     interval.events.extend(driver.apply(command))
-    return Step(interval, command, driver.end_reason(t_n))
+    return Step(interval, command, driver.end_reason(driver.control_time(n)))
 
 
 class StepSink(Protocol):

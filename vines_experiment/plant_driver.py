@@ -85,10 +85,8 @@ class PlantDriver:
         stop = self.samples.index_after(t)
         times = self.samples.times(self.next_sample, stop) if with_samples else None
         self.next_sample = stop
-        try:
+        with events_capped():
             samples = self.plant.advance_to(t, times)
-        except EventCapError as exc:
-            raise limits.events_exceeded(exc.t) from None
         events = self.plant.pop_events()
         self.end_rule.observe(events)
         return Interval(samples if with_samples else None, events, segment_before)
@@ -105,10 +103,8 @@ class PlantDriver:
         """Queue a segment; a switch-off (amplitude 0 after a drive) marks the release time."""
         if segment.amplitude == 0.0 and self.plant.segment.amplitude != 0.0:
             self.release_time = min(self.release_time, segment.t_start)
-        try:
+        with events_capped():
             self.plant.add_segment(segment)
-        except EventCapError as exc:
-            raise limits.events_exceeded(exc.t) from None
 
     def apply(self, command: ExcitationCommand) -> list[PlantEvent]:
         """Apply a command answering the current control instant; the events it caused."""

@@ -63,7 +63,8 @@ PLL_STATUS = Topic("/vines/pll/status", "diagnostic_msgs/msg/DiagnosticArray", d
 DESCRIPTION = Topic("/vines/rig/description", "std_msgs/msg/String", depth=1, transient_local=True)
 CLOCK = Topic("/clock", "rosgraph_msgs/msg/Clock", depth=100)
 BACKBONE = Topic("/vines/analyzer/backbone", "std_msgs/msg/String", depth=1, transient_local=True)
-"""The analyzer's live result: ``BackboneReport.to_json()`` (or ``{"error": ...}``) as JSON."""
+"""The analyzer's live result: ``BackboneReport.to_json()`` (or ``{"error": ...}``) as JSON,
+plus the key ``run_id``."""
 
 ALL_TOPICS = (
     STATE,
@@ -214,7 +215,7 @@ def raw_run_id(type_name: str, data: bytes) -> str | None:
         return None
 
 
-RAW_ID_CDR_START = b"\x00\x01"
+RAW_ID_CDR_START = cdr.LITTLE_ENDIAN[:2]
 """The start of a little-endian CDR message (what :func:`raw_run_id` reads)."""
 
 

@@ -2,7 +2,7 @@
 
 - :class:`FreeFlight`: |q1 - q2| < b, LO flow of mass M (Eq. 1), particle linear.
 - :class:`Sticking`: the particle rides on a wall, one mass M + m under the same forcing
-  (the base forcing the primary only); ends when the wall's push reaches zero.
+  (the base drives the primary only); ends when the wall's push reaches zero.
 - :class:`Cascade`: a Zeno cascade being summed (see :mod:`vines_rig_sim.contact`): the sticking
   flow, ending at the accumulation point where sticking proper starts.
 

@@ -111,7 +111,8 @@ class AnalyzerNode(VinesNode):
         self.destroy_timer(self._check_timer)
         self.close()
         self.result = self._analyse()
-        self._result_pub.publish(topics.BACKBONE.msg_class()(data=_json(self.result)))
+        payload = {**self.result, "run_id": self.guard.run_id}  # whose result it is
+        self._result_pub.publish(topics.BACKBONE.msg_class()(data=_json(payload)))
         self.finish()
 
     def _analyse(self) -> dict[str, Any]:

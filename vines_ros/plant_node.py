@@ -291,6 +291,7 @@ class PlantNode(VinesNode):
         started = self.schedule is not None
         if self.mode != "realtime" or self.finished or not started:
             return
+        self._tick_timer.cancel()  # the plant stays where the teardown leaves it
         use_default_scheduling()
         if self.plant.segment.amplitude != 0.0:
             rest = self.driver.switch_off(self.plant.t)

@@ -14,6 +14,7 @@ from rclpy.clock import Clock, ClockType
 
 from vines_experiment.closed_loop import PLLController
 from vines_msgs_py import topics
+from vines_msgs_py.errors import VinesError
 from vines_msgs_py.state import PlantState
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
@@ -73,7 +74,13 @@ class PLLNode(VinesNode):
 
     # --- start-up: subscribe to the measurement only once our own outputs are matched ---
     def _try_open_gate(self) -> None:
-        if self._gate.is_open():
+        try:
+            is_open = self._gate.is_open()
+        except VinesError as exc:  # the handshake timed out: one line, exit 2 (as the plant)
+            self._gate_timer.cancel()
+            self.fail(str(exc))
+            return
+        if is_open:
             self._gate_timer.cancel()
             self.destroy_timer(self._gate_timer)
             self._measurement_sub = self.create_subscription(

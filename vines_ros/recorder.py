@@ -44,7 +44,7 @@ from rosbags.interfaces import (
 )
 
 from vines_msgs_py import topics
-from vines_msgs_py.cdr import CdrReader
+from vines_msgs_py.cdr import LITTLE_ENDIAN, CdrReader
 from vines_msgs_py.topics import NS_PER_S, Topic
 from vines_ros.bag import CDR_VIEWS, DEFAULT_CHUNK_BYTES, LOG_TIME_CLOCK_KEY, BagWriter
 from vines_ros.qos import qos
@@ -65,7 +65,7 @@ STAMPED_TYPES = frozenset(
 )
 """Types whose serialized bytes start with a builtin Time (int32 sec, uint32 nanosec)."""
 
-_LITTLE_ENDIAN_START = b"\x00\x01"
+_LITTLE_ENDIAN_START = LITTLE_ENDIAN[:2]  # the byte-order bytes of rclpy's CDR header
 _LE_TIME = struct.Struct("<iI")
 
 RawTap = Callable[[str, bytes], None]
@@ -74,11 +74,15 @@ Accept = Callable[[str, bytes], bool]
 
 def own_time_ns(data: bytes) -> int | None:
     """The builtin Time at the start of a stamped message's CDR bytes [ns]; None if there is
-    none that a log time can be (negative, nanoseconds out of range, cut short)."""
-    try:
-        sec, nanosec = CdrReader(data).time()
-    except ValueError:  # not CDR, or cut short
-        return None
+    none that a log time can be (negative, nanoseconds out of range, cut short). rclpy's
+    little-endian bytes are read with one ``struct`` call (a per-message path)."""
+    if data[:2] == _LITTLE_ENDIAN_START and len(data) >= 12:
+        sec, nanosec = _LE_TIME.unpack_from(data, 4)
+    else:
+        try:
+            sec, nanosec = CdrReader(data).time()
+        except ValueError:  # not CDR, or cut short
+            return None
     if sec < 0 or nanosec >= NS_PER_S:
         return None
     return sec * NS_PER_S + nanosec
@@ -113,11 +117,7 @@ class LogTimes:
 
     def __call__(self, topic: Topic, data: bytes) -> int:
         if topic.type_name in STAMPED_TYPES:
-            if data[:2] == _LITTLE_ENDIAN_START and len(data) >= 12:  # rclpy's bytes
-                sec, nanosec = _LE_TIME.unpack_from(data, 4)
-                own = sec * NS_PER_S + nanosec if sec >= 0 and nanosec < NS_PER_S else None
-            else:
-                own = own_time_ns(data)
+            own = own_time_ns(data)
         elif topic.type_name == topics.ARRAY_TYPE:
             own = _array_time_ns(data)
         else:

@@ -43,6 +43,13 @@ def check_run_id(run_id: Any, allow_empty: bool = True) -> str:
     return run_id
 
 
+def _valid_run_id(run_id: Any) -> bool:
+    try:
+        return bool(check_run_id(run_id, allow_empty=False))
+    except RunIdError:
+        return False
+
+
 class RunGuard:
     """Accepts the messages of one run and counts every other one per topic.
 
@@ -68,7 +75,7 @@ class RunGuard:
                 run_id = topics.decode_description(msg).get("run_id")
             except (ValueError, TypeError, AttributeError):  # not JSON, not an object
                 run_id = None
-            if self.adopting and isinstance(run_id, str) and run_id:
+            if self.adopting and _valid_run_id(run_id):  # a foreign id must fit too
                 self.run_id = run_id
         else:
             run_id = topics.run_id_of(msg)

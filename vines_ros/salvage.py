@@ -11,7 +11,7 @@ the torn tail (its bytes, and the messages readable in it), never silently.
 
 from __future__ import annotations
 
-import struct
+import contextlib
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,13 +27,13 @@ from vines_ros.bag import (
 )
 from vines_ros.bag.layout import CUSTOM_DATA_RECORD, QOS_KEY, TYPE_HASH_KEY
 from vines_ros.bag.mcap_records import (
-    CHANNEL,
     CHUNK,
-    MESSAGE,
     MESSAGE_INDEX,
     OPCODES,
     RECORD_HEAD,
-    RECORD_HEAD_STRUCT,
+    ChunkRecords,
+    DamageError,
+    RecordFields,
 )
 from vines_ros.bag.scan import seconds_text
 
@@ -81,17 +81,19 @@ class SalvageReport:
         return "\n".join(lines)
 
 
-def _partial_chunk(data: bytes, channels: dict[int, McapChannel]) -> tuple[str, Counter[str]]:
+def _partial_chunk(data: bytes, scan: McapScan) -> tuple[str, Counter[str]]:
     """What the start of a torn chunk record shows: its log times and the messages whose
     records are whole in the part that decompresses (nothing of it is verifiable)."""
-    fixed = RECORD_HEAD + 32  # start and end time, size, CRC, compression name length
-    if len(data) < fixed:
+    fields = RecordFields(data, RECORD_HEAD, len(data), "the torn chunk")
+    try:
+        start, end, _, _ = fields.unpack("QQQI")  # times, uncompressed size, CRC
+    except DamageError:
         return "", Counter()
-    start, end, _, _, name_length = struct.unpack_from("<QQQII", data, RECORD_HEAD)
-    compression = data[fixed : fixed + name_length].decode("utf-8", "replace")
-    body = data[fixed + name_length + 8 :]
     times = f" (log times {seconds_text(start)}-{seconds_text(end)} s)"
     try:
+        compression = fields.string()
+        fields.u64()  # the records' length: more than the file holds
+        body = data[fields.pos :]
         if compression == "zstd":
             import zstandard
 
@@ -100,25 +102,12 @@ def _partial_chunk(data: bytes, channels: dict[int, McapChannel]) -> tuple[str, 
             records = body
         else:
             return times, Counter()
-    except Exception:  # zstandard.ZstdError: the readable part ends in garbage
+    except Exception:  # DamageError, zstandard.ZstdError: the readable part ends in garbage
         return times, Counter()
-    topics = {cid: c.topic for cid, c in channels.items()}
-    found: Counter[str] = Counter()
-    pos = 0
-    while pos + RECORD_HEAD <= len(records):
-        opcode, length = RECORD_HEAD_STRUCT.unpack_from(records, pos)
-        if pos + RECORD_HEAD + length > len(records):
-            break
-        body_at = pos + RECORD_HEAD
-        if opcode == CHANNEL and length >= 8:  # a channel: id, schema id, topic
-            channel_id, _, size = struct.unpack_from("<HHI", records, body_at)
-            topic = records[body_at + 8 : body_at + 8 + size].decode("utf-8", "replace")
-            topics[channel_id] = topic
-        elif opcode == MESSAGE and length >= 2:
-            (channel_id,) = struct.unpack_from("<H", records, body_at)
-            found[topics.get(channel_id, f"channel {channel_id}")] += 1
-        pos = body_at + length
-    return times, found
+    contents = ChunkRecords(scan.schemas, scan.channels)
+    with contextlib.suppress(DamageError):  # the records end cut short
+        contents.read(records, "the torn chunk", scan.intact_end)
+    return times, Counter(channel.topic for channel, _, _ in contents.messages)
 
 
 def _torn_tail(source: Path, scan: McapScan, report: SalvageReport) -> None:
@@ -135,7 +124,7 @@ def _torn_tail(source: Path, scan: McapScan, report: SalvageReport) -> None:
         if tail[0] == MESSAGE_INDEX:
             what += " (its chunk was recovered: no message lost)"
         elif tail[0] == CHUNK:
-            times, found = _partial_chunk(tail, scan.channels)
+            times, found = _partial_chunk(tail, scan)
             unread = "" if found else "; its messages cannot be read (a cut compressed block)"
             what = f"the chunk being written{times}{unread}"
     elif scan.problems:

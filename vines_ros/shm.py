@@ -27,14 +27,9 @@ def clean_dead_shared_memory() -> None:
 
 def orphan_shm_ports() -> set[str]:
     """Fast DDS port segments with no ``_el`` lock that no live process has mapped."""
-    mapped = _mapped_shm_names()
-    return {
-        port.name
-        for port in SHM.glob("fastrtps_port*")
-        if not port.name.endswith("_el")
-        and port.name not in mapped
-        and not (SHM / f"{port.name}_el").exists()
-    }
+    ports = [p.name for p in SHM.glob("fastrtps_port*") if not p.name.endswith("_el")]
+    mapped = _mapped_shm_names()  # after the listing: a port made meanwhile is not listed
+    return {name for name in ports if name not in mapped and not (SHM / f"{name}_el").exists()}
 
 
 def _mapped_shm_names() -> set[str]:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 from vines_ros.bag.errors import SALVAGE_HINT, BagError, BrokenBagError
 from vines_ros.bag.layout import METADATA_FILE
@@ -26,11 +27,16 @@ def is_complete_mcap(path: Path) -> bool:
         return stream.read() == MCAP_MAGIC
 
 
+def check_magic(stream: BinaryIO, path: Path) -> None:
+    """:class:`BagError` unless ``stream`` (at its start) begins with the MCAP magic."""
+    if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
+        raise BagError(f"{path} is not an MCAP file (no MCAP magic at its start)")
+
+
 def _check_magic(path: Path) -> None:
     try:
         with path.open("rb") as stream:
-            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise BagError(f"{path} is not an MCAP file (no MCAP magic at its start)")
+            check_magic(stream, path)
     except OSError as exc:
         raise BagError(f"cannot read {path}: {exc.strerror or exc}") from None
 

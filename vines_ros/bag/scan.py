@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from vines_ros.bag.errors import BagError
+from vines_ros.bag.files import check_magic
 from vines_ros.bag.mcap_records import (
     CHANNEL,
     CHUNK,
@@ -363,8 +364,7 @@ def scan_mcap(
     try:
         with path.open("rb") as stream:
             scan.size = os.fstat(stream.fileno()).st_size
-            if stream.read(len(MCAP_MAGIC)) != MCAP_MAGIC:
-                raise BagError(f"{path} is not an MCAP file (no MCAP magic at its start)")
+            check_magic(stream, path)
             with mmap.mmap(stream.fileno(), 0, access=mmap.ACCESS_READ) as buffer:
                 _Scanner(scan, buffer, sink, stop_at_problem).run()
     except OSError as exc:

@@ -88,8 +88,9 @@ _MESSAGE_FIELDS = _MESSAGE_RECORD.size - 9  # the record length counts from the 
 
 
 class _ChunkRecords:
-    """The chunk being built, in place of the ``mcap`` writer's ``ChunkBuilder`` (same
-    interface; the writer still closes, compresses, checksums and indexes the chunk): a
+    """The chunk being built, in place of the ``mcap`` writer's ``ChunkBuilder`` (the part
+    of its interface the writer uses besides ``add_message``, which :class:`BagWriter` never
+    calls; the writer still closes, compresses, checksums and indexes the chunk): a
     message record is appended as one precomputed struct head and its bytes, without the
     ``Message`` object and the per-field stream writes of ``ChunkBuilder.add_message``."""
 
@@ -119,9 +120,6 @@ class _ChunkRecords:
     def add_schema(self, schema: Any) -> None:
         schema.write(self._definitions)
         self.buffer += self._definitions.end()
-
-    def add_message(self, message: Any) -> None:
-        self.add(message.channel_id, message.log_time, message.data)
 
     def add(self, channel_id: int, log_time: int, data: bytes | memoryview) -> None:
         buffer = self.buffer
@@ -187,6 +185,8 @@ class BagWriter:
         from mcap import __version__ as mcap_version
         from mcap.writer import CompressionType, Writer
 
+        if not hasattr(Writer, "_Writer__finalize_chunk"):  # the internals used below
+            raise BagError(f"mcap {mcap_version} is not supported (pyproject.toml pins it)")
         if chunk_bytes < 1024:
             raise BagError(f"chunk_bytes must be >= 1024 bytes, got {chunk_bytes}")
         self.path = Path(path)
@@ -220,11 +220,9 @@ class BagWriter:
         # Messages go straight into our chunk builder; mcap's writer closes the chunks and
         # writes every other record. Its statistics are set from our counts before the
         # summary (:meth:`_sync_statistics`).
-        self._chunk: _ChunkRecords | None = None
-        if hasattr(self._mcap, "_Writer__chunk_builder"):  # mcap 1.x: the builder it uses
-            self._chunk = _ChunkRecords()
-            self._mcap._Writer__chunk_builder = self._chunk  # type: ignore[attr-defined]
-            self._finalize_chunk = self._mcap._Writer__finalize_chunk  # type: ignore[attr-defined]
+        self._chunk = _ChunkRecords()
+        self._mcap._Writer__chunk_builder = self._chunk  # type: ignore[attr-defined]
+        self._finalize_chunk = self._mcap._Writer__finalize_chunk  # type: ignore[attr-defined]
         _OPEN_WRITERS.add(self)
         self._guarded(self._mcap.start, "ros2", f"vines mcap-python/{mcap_version}")
         self._custom_written = dict(self.custom_data)
@@ -304,12 +302,9 @@ class BagWriter:
         channel_id = connection.channel_id
         with UNINTERRUPTED:  # the record is appended whole, and counted, or not at all
             chunk = self._chunk
-            if chunk is None:
-                self._guarded(self._mcap.add_message, channel_id, log_time_ns, data, log_time_ns)
-            else:
-                chunk.add(channel_id, log_time_ns, data)
-                if len(chunk.buffer) > self.chunk_bytes:
-                    self._guarded(self._finalize_chunk)
+            chunk.add(channel_id, log_time_ns, data)
+            if len(chunk.buffer) > self.chunk_bytes:
+                self._guarded(self._finalize_chunk)
             self._counts[channel_id] += 1
             if self._first_ns is None or log_time_ns < self._first_ns:
                 self._first_ns = log_time_ns
@@ -319,8 +314,6 @@ class BagWriter:
     def _sync_statistics(self) -> None:
         """The summary's Statistics record from our counts (messages bypass mcap's
         ``add_message``, which would have kept them)."""
-        if self._chunk is None:
-            return
         statistics = self._mcap._Writer__statistics  # type: ignore[attr-defined]
         statistics.message_count = sum(self._counts.values())
         statistics.channel_message_counts = defaultdict(int, self._counts)

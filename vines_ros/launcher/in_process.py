@@ -42,8 +42,9 @@ def run_in_process(
         try:
             return _run_nodes(plan, context, executor, timeout, progress)
         finally:
-            executor.shutdown(timeout_sec=1.0)
-            rclpy.shutdown(context=context)
+            with TEARDOWN:  # a second Ctrl-C must not leave the context up
+                executor.shutdown(timeout_sec=1.0)
+                rclpy.shutdown(context=context)
 
 
 def _run_nodes(plan, context, executor, timeout, progress) -> RunResult:

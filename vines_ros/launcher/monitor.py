@@ -180,7 +180,15 @@ def make_monitor(
         progress("decaying", topics.stamp_seconds(msg.clock))
 
     def on_backbone(msg) -> None:
-        result.analyzer_summary = {"backbone": json.loads(msg.data)}
+        try:  # the run id is a key of the JSON object
+            backbone = json.loads(msg.data)
+        except ValueError as exc:
+            guard.reject(topics.BACKBONE.name, f"a malformed message ({exc})")
+            return
+        if not isinstance(backbone, dict) or backbone.pop("run_id", None) != guard.run_id:
+            guard.reject(topics.BACKBONE.name, "another run's result, or not a JSON object")
+            return
+        result.analyzer_summary = {"backbone": backbone}
 
     subscriptions = [
         (topics.PLANT_EVENTS, on_plant_event),

@@ -125,8 +125,8 @@ def _run_processes(plan, timeout, progress, domain_id, params_dir: Path) -> RunR
         while True:
             spin_until(executor, lambda: False, 0.05, batch=0.05)
             codes = {role: child.poll() for role, child in children.items()}
-            if codes["plant"] is not None:  # its end record may still be in flight
-                spin_until(executor, lambda: "plant" in result.ends, 1.0)
+            if any(code is not None for code in codes.values()):  # the plant's end record
+                spin_until(executor, lambda: "plant" in result.ends, 1.0)  # may be in flight
             early = ended_early(codes, "plant" in result.ends)
             if early:
                 ended = ", ".join(f"{r} ({exit_description(c)})" for r, c in early.items())
