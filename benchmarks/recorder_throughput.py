@@ -2,11 +2,13 @@
 
     .venv/bin/python -m benchmarks.recorder_throughput [--repeats 5]
 
-1. Bag writer alone: pre-serialized state samples into ``BagWriter`` (zstd chunks on/off).
-2. Over DDS in one process (EventsExecutor): a publisher sends N state samples in batches of
-   500 (it waits until each batch is drained, like lock-step pacing); the receiver is either
-   a bare raw subscription that only counts, or the analyzer's :class:`Recorder`. The
-   difference per message is the recorder's cost.
+1. Bag writer alone: pre-serialized samples messages (the samples of one control interval,
+   :data:`SAMPLES_PER_MESSAGE` each: 1 kHz samples at a 100 Hz control rate) into
+   ``BagWriter`` (zstd chunks on/off).
+2. Over DDS in one process (EventsExecutor): a publisher sends N such samples messages in
+   batches of 500 (it waits until each batch is drained, like lock-step pacing); the receiver
+   is either a bare raw subscription that only counts, or the analyzer's :class:`Recorder`.
+   The difference per message is the recorder's cost.
 3. ``vines run --mode lockstep`` (the paper's experiment, one process) with and without
    ``--record``, interleaved, ``--repeats`` times each: wall time of the run, its ratio, and
    the gaps the recorder reports (must be none).
@@ -26,7 +28,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from vines_msgs_py import topics
+import numpy as np
+
+from vines_msgs_py import topics, wire
 from vines_ros.domain import pick_domain_id
 from vines_ros.environment import apply_ros_environment
 from vines_ros.qos import qos
@@ -34,26 +38,37 @@ from vines_ros.spinning import make_executor
 
 N_MESSAGES = 20_000
 BATCH = 500
+SAMPLES_PER_MESSAGE = 10
+"""Samples in one samples message: a 100 Hz control interval at 1 kHz."""
 
 
-def state_messages(n: int) -> list:
-    return [
-        topics.encode_state(topics.JointSample(k * 1e-3, 1e-3 * k, 0.1, -1e-3, 0.2, 3.0))
-        for k in range(n)
-    ]
+def samples_messages(n: int) -> list[bytes]:
+    """``n`` serialized samples messages of consecutive 1 kHz samples (as the plant sends)."""
+    k = SAMPLES_PER_MESSAGE
+    messages = []
+    for i in range(n):
+        t = (i * k + np.arange(k)) * 1e-3
+        columns = [
+            t,
+            1e-3 * t,
+            np.full(k, 0.1),
+            np.full(k, -1e-3),
+            np.full(k, 0.2),
+            np.full(k, 3.0),
+        ]
+        messages.append(wire.samples_bytes("bench", columns))
+    return messages
 
 
 def writer_rate(compress: bool, n: int = N_MESSAGES) -> float:
     """Messages/s into BagWriter (serialized bytes in, bag closed at the end)."""
-    from rclpy.serialization import serialize_message
-
     from vines_ros.bag import BagWriter
 
-    data = [serialize_message(m) for m in state_messages(n)]
+    data = samples_messages(n)
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         with BagWriter(Path(tmp) / "bag", compress=compress) as writer:
-            connection = writer.add_topic(topics.STATE.name, topics.STATE.type_name)
+            connection = writer.add_topic(topics.SAMPLES.name, topics.SAMPLES.type_name)
             for k, raw in enumerate(data):
                 writer.write(connection, k + 1, raw)
         return n / (time.perf_counter() - start)
@@ -73,18 +88,18 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
     received = [0]
     with tempfile.TemporaryDirectory() as tmp:
         if with_recorder:
-            recorder = Recorder(receiver, Path(tmp) / "bag", [topics.STATE])
-            count = recorder.counts[topics.STATE.name]
+            recorder = Recorder(receiver, Path(tmp) / "bag", [topics.SAMPLES])
+            count = recorder.counts[topics.SAMPLES.name]
 
             def total() -> int:
                 return count.received
         else:
             recorder = None
             receiver.create_subscription(
-                topics.STATE.msg_class(),
-                topics.STATE.name,
+                topics.SAMPLES.msg_class(),
+                topics.SAMPLES.name,
                 lambda _: received.__setitem__(0, received[0] + 1),
-                qos(topics.STATE),
+                qos(topics.SAMPLES),
                 raw=True,
             )
 
@@ -92,7 +107,7 @@ def dds_rate(with_recorder: bool, messages: list) -> tuple[float, int]:
                 return received[0]
 
         publisher = sender.create_publisher(
-            topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
+            topics.SAMPLES.msg_class(), topics.SAMPLES.name, qos(topics.SAMPLES)
         )
         executor.add_node(receiver)
         executor.add_node(sender)
@@ -142,14 +157,14 @@ def main() -> None:
     args = parser.parse_args()
     apply_ros_environment()
 
-    print("1. BagWriter alone, state samples [msg/s]")
+    print(f"1. BagWriter alone, samples messages of {SAMPLES_PER_MESSAGE} samples [msg/s]")
     for compress in (False, True):
         rates = [writer_rate(compress) for _ in range(args.repeats)]
         label = "zstd chunks" if compress else "uncompressed"
         print(f"   {label:13s} median {statistics.median(rates):9.0f}  (runs: {len(rates)})")
 
-    print(f"2. over DDS in one process, {N_MESSAGES} state samples in batches of {BATCH}")
-    messages = state_messages(N_MESSAGES)
+    print(f"2. over DDS in one process, {N_MESSAGES} samples messages in batches of {BATCH}")
+    messages = samples_messages(N_MESSAGES)
     bare, recorded, lost = [], [], 0
     for _ in range(args.repeats):
         bare.append(dds_rate(False, messages)[0])

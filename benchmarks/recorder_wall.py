@@ -6,8 +6,11 @@ tree and optionally another checkout side by side, cases and trees interleaved p
 
 Each tree runs ``python -m vines_cli ...`` from its own directory with this interpreter (so
 a ``git worktree`` of another commit runs its own code, children of ``--processes``
-included). Cases: ``run``, ``run --record``, ``run --processes --record``, ``simulate``
-(the default scene, 34.2 s simulated) and ``backbone bags/default_experiment --json``.
+included). Cases: ``run``, ``run --record``, ``run --processes --record``, ``run
+--processes``, ``simulate`` (the headless run of the same default scene, 34.2 s simulated)
+and ``backbone bags/default_experiment --json`` (each tree's own sample bag). Run it with
+``env -u PYTHONDONTWRITEBYTECODE`` where that variable is set: an installed package keeps its
+bytecode caches, and without them every start compiles the imported sources again.
 """
 
 from __future__ import annotations
@@ -23,16 +26,17 @@ import time
 from pathlib import Path
 
 SIMULATED_S = 34.21
-SAMPLE_BAG = Path(__file__).resolve().parent.parent / "bags" / "default_experiment"
 
 
-def cases(out: Path) -> dict[str, list[str]]:
+def cases(out: Path, tree: Path) -> dict[str, list[str]]:
+    """The commands; ``backbone`` reads each tree's own sample bag (its own bag layout)."""
     return {
         "run": ["run"],
         "run --record": ["run", "--record", str(out / "bag")],
         "run --processes --record": ["run", "--processes", "--record", str(out / "bag")],
+        "run --processes": ["run", "--processes"],
         "simulate": ["simulate", "--out", str(out / "sim")],
-        "backbone --json": ["backbone", str(SAMPLE_BAG), "--json"],
+        "backbone --json": ["backbone", str(tree / "bags" / "default_experiment"), "--json"],
     }
 
 
@@ -63,15 +67,19 @@ def main() -> None:
     if args.base is not None:
         trees = {"base": args.base.resolve(), **trees}
     walls: dict[tuple[str, str], list[float]] = {}
+    pyc = "not written" if os.environ.get("PYTHONDONTWRITEBYTECODE") else "written and reused"
+    print(f"bytecode caches (.pyc): {pyc}", file=sys.stderr)
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        names = list(cases(out)) if not args.only else args.only
+        names = list(cases(out, Path())) if not args.only else args.only
+        for tree in trees.values():  # a first start of each tree writes its .pyc files
+            timed(tree, ["--help"])
         for round_ in range(args.repeat):
             for name in names:
                 for label, tree in trees.items():
                     for leftover in ("bag", "sim"):
                         shutil.rmtree(out / leftover, ignore_errors=True)
-                    wall = timed(tree, cases(out)[name])
+                    wall = timed(tree, cases(out, tree)[name])
                     walls.setdefault((name, label), []).append(wall)
             print(f"round {round_ + 1}/{args.repeat} done", file=sys.stderr)
     print(f"| case | {' | '.join(trees)} |")

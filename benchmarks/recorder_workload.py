@@ -1,11 +1,12 @@
 """A recorded run without the plant and PLL nodes: the headless closed loop, as messages.
 
 :func:`run_messages` turns a :func:`vines_experiment.closed_loop.run_scene_loop` result into the
-messages the plant and PLL nodes publish for it (docs/interfaces.md: description, state
-samples, plant and PLL events, each node's ``end`` with its counts), encoded with
-``vines_msgs_py.topics``. :class:`RunPublisher` publishes them over ROS in time order, paced
-like a lock-step run (it waits until the subscribers have drained each batch), so that the
-real recorder in :class:`~vines_ros.analyzer_node.AnalyzerNode` records them.
+messages the plant and PLL nodes publish for it (docs/interfaces.md: description, the samples
+of each control interval in one message, plant and PLL events, each node's ``end`` with its
+counts), encoded with ``vines_msgs_py.topics``. :class:`RunPublisher` publishes them over ROS
+in time order, paced like a lock-step run (it waits until the subscribers have drained each
+batch), so that the real recorder in :class:`~vines_ros.analyzer_node.AnalyzerNode` records
+them.
 
 Used by the recorder tests and benchmarks and by ``benchmarks/make_sample_bag.py``.
 """
@@ -23,7 +24,7 @@ from vines_experiment.closed_loop import ClosedLoopResult, pll_scene, run_scene_
 from vines_experiment.end_rule import EndSettings
 from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1, RigParameters
-from vines_msgs_py.state import PlantState
+from vines_msgs_py.state import PlantState, Samples
 from vines_pll_node.config import PLLConfig
 from vines_ros.publishing import CountingPublisher
 from vines_ros.qos import qos
@@ -68,29 +69,60 @@ def _record(kind: str, event: Any) -> Any:
     return topics.encode_record(kind, topics.flatten_fields(asdict(event)))
 
 
+def control_intervals(t: np.ndarray, t0: float, control_period: float) -> list[slice]:
+    """The samples (times ``t``, increasing) of each message as the plant publishes them: the
+    sample at ``t0`` alone, then those of each control interval (t_{n-1}, t_n] with
+    t_n = t0 + n * control_period (the plant's expression); intervals without a sample
+    publish none."""
+    t = np.asarray(t, dtype=float)
+    if t.size == 0:
+        return []
+    n_last = int(np.ceil((t[-1] - t0) / control_period)) + 1
+    instants = t0 + np.arange(n_last + 1) * control_period
+    interval = np.searchsorted(instants, t, side="left")  # first n with t_n >= t
+    starts = np.flatnonzero(np.diff(interval, prepend=interval[0] - 1))
+    stops = [*starts[1:], t.size]
+    return [slice(int(a), int(b)) for a, b in zip(starts, stops, strict=True)]
+
+
 def run_messages(
-    result: ClosedLoopResult, description: dict[str, Any]
+    result: ClosedLoopResult,
+    description: dict[str, Any],
+    ground_truth: Samples | None = None,
 ) -> list[tuple[topics.Topic, Any]]:
     """(topic, message) in publication order; each node's ``end`` comes last. Every message
-    carries the description's run id (:data:`WORKLOAD_RUN_ID` if it names none)."""
+    carries the description's run id (:data:`WORKLOAD_RUN_ID` if it names none).
+
+    The samples go out as the plant sends them: one :data:`topics.SAMPLES` message per
+    control interval (:func:`control_intervals`) of the description's ``t0`` and
+    ``control_period``, else of the run's PLL, else of the default PLL rate from t0 = 0.
+    ``ground_truth`` (the exact states at the same times, for a scene with a measurement
+    chain) adds a :data:`topics.TRUE_SAMPLES` message beside each samples message."""
     description = {"run_id": WORKLOAD_RUN_ID, **description}
+    pll = getattr(result, "pll", None)
+    t0 = float(description.get("t0", 0.0 if pll is None else pll.t0))
+    default_period = 1.0 / PLLConfig().control_rate if pll is None else pll.Tc
+    control_period = float(description.get("control_period", default_period))
     rig = RigParameters.from_mapping(description["rig"])
     timed: list[tuple[float, int, topics.Topic, Any]] = []
     segments = [e.segment for e in result.plant_events if e.type == "excitation"]
     starts = np.array([seg.t_start for seg in segments])
     samples = result.samples
+    force = np.empty(len(samples.t))
     for i, t in enumerate(samples.t):
         k = int(np.searchsorted(starts, t, side="right")) - 1
         e_rate = segments[k].rate(t) if k >= 0 else 0.0
-        sample = topics.JointSample(
-            float(t),
-            samples.q1[i],
-            samples.q1_dot[i],
-            samples.q2[i],
-            samples.q2_dot[i],
-            rig.k * samples.e[i] + rig.c * e_rate,
-        )
-        timed.append((float(t), 1, topics.STATE, topics.encode_state(sample)))
+        force[i] = rig.k * samples.e[i] + rig.c * e_rate
+    streams = [(topics.SAMPLES, samples)]
+    if ground_truth is not None:
+        if not np.array_equal(ground_truth.t, samples.t):
+            raise ValueError("the ground truth must have the samples' times")
+        streams.append((topics.TRUE_SAMPLES, ground_truth))
+    for block in control_intervals(samples.t, t0, control_period):
+        for order, (topic, values) in enumerate(streams, start=1):
+            columns = [values.t, values.q1, values.q1_dot, values.q2, values.q2_dot, force]
+            rows = np.column_stack([c[block] for c in columns])
+            timed.append((float(samples.t[block.start]), order, topic, topics.encode_samples(rows)))
     for event in result.plant_events:
         timed.append((event.t, 0, topics.PLANT_EVENTS, _record(event.type, event)))
     for event in result.pll_events:
@@ -98,8 +130,9 @@ def run_messages(
     timed.sort(key=lambda item: (item[0], item[1]))
     messages = [(topics.DESCRIPTION, topics.encode_description(description))]
     messages += [(topic, msg) for _, _, topic, msg in timed]
+    plant_topics = (topics.DESCRIPTION, *(topic for topic, _ in streams), topics.PLANT_EVENTS)
     for events_topic, node_topics in (
-        (topics.PLANT_EVENTS, (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS)),
+        (topics.PLANT_EVENTS, plant_topics),
         (topics.PLL_EVENTS, (topics.PLL_EVENTS,)),
     ):
         counts = {t.name: sum(1 for m in messages if m[0] == t) for t in node_topics}
@@ -115,7 +148,13 @@ class RunPublisher:
     def __init__(self, node: Any, run_id: str = WORKLOAD_RUN_ID) -> None:
         from vines_ros.run_guard import RunGuard
 
-        names = (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS, topics.PLL_EVENTS)
+        names = (
+            topics.DESCRIPTION,
+            topics.SAMPLES,
+            topics.TRUE_SAMPLES,
+            topics.PLANT_EVENTS,
+            topics.PLL_EVENTS,
+        )
         guard = RunGuard(run_id)  # the publishers tag what they send with its run id
         self.publishers = {t.name: CountingPublisher(node, t, guard) for t in names}
 

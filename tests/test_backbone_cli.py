@@ -48,13 +48,31 @@ def foreign_bag(path: Path) -> Path:
     return path
 
 
-def malformed_state_bag(path: Path) -> Path:
-    """A vines bag whose state samples have one position, not two (a foreign driver's bug)."""
-    from sensor_msgs.msg import JointState
-
+def malformed_samples_bag(path: Path) -> Path:
+    """A vines bag whose samples message has rows of five values, not six (a foreign
+    driver's bug)."""
     description = topics.encode_description({"rig": TABLE1.as_dict(), "scene": {}})
-    bad = JointState(name=["primary", "particle"], position=[0.0], velocity=[0.0], effort=[0.0])
-    write_bag([(topics.DESCRIPTION, description), (topics.STATE, bad)], path)
+    bad = topics.encode_samples([(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)])
+    bad.layout.dim[2].label = ",".join(topics.SAMPLE_COLUMNS[:5])
+    bad.layout.dim[2].size = bad.layout.dim[2].stride = 5
+    bad.data = bad.data[:5]
+    write_bag([(topics.DESCRIPTION, description), (topics.SAMPLES, bad)], path)
+    return path
+
+
+def former_state_bag(path: Path) -> Path:
+    """A bag recorded before the batched samples: one JointState per sample on
+    /vines/plant/state, beside a description and the plant's events."""
+    former = topics.Topic("/vines/plant/state", "sensor_msgs/msg/JointState", depth=1000)
+    messages = [(topics.DESCRIPTION, FORCED_MESSAGES[0][1])]
+    messages += [
+        (former, topics.encode_state(s))
+        for t, m in FORCED_MESSAGES
+        if t == topics.SAMPLES
+        for s in topics.decode_samples(m)
+    ]
+    messages += [(t, m) for t, m in FORCED_MESSAGES if t == topics.PLANT_EVENTS]
+    write_bag(messages, path)
     return path
 
 
@@ -76,10 +94,19 @@ def damaged_chunk_bag(path: Path) -> Path:
         (lambda tmp: (tmp / "notes.txt", (tmp / "notes.txt").write_text("x"))[0], "not an MCAP"),
         (lambda tmp: foreign_bag(tmp / "foreign"), "none of the vines topics"),
         (lambda tmp: forced_run_bag(tmp / "forced"), "no release"),
-        (lambda tmp: malformed_state_bag(tmp / "malformed"), "does not follow"),
+        (lambda tmp: malformed_samples_bag(tmp / "malformed"), "does not follow"),
+        (lambda tmp: former_state_bag(tmp / "former"), "record the run again"),
         (lambda tmp: damaged_chunk_bag(tmp / "damaged"), "vines bag salvage"),
     ],
-    ids=["missing", "not-a-bag", "foreign-topics", "no-release", "malformed-state", "damaged"],
+    ids=[
+        "missing",
+        "not-a-bag",
+        "foreign-topics",
+        "no-release",
+        "malformed-samples",
+        "former-state-topic",
+        "damaged",
+    ],
 )
 def test_bad_input_is_one_clear_error(capsys, tmp_path, make_input, message):
     code, out, err = run_cli(capsys, "backbone", str(make_input(tmp_path)))

@@ -47,6 +47,8 @@ from vines_ros.bagcheck import check_bag
 from vines_ros.salvage import salvage_bag
 
 STATE_TYPE = "sensor_msgs/msg/JointState"
+STATE_TOPIC = "/test/joint_states"
+"""The bag-writer tests' own JointState topic (test data, no vines semantics)."""
 MCAP_MESSAGE_OVERHEAD = 31
 """Opcode, record length, channel id, sequence, log and publish times of an MCAP message."""
 
@@ -81,7 +83,7 @@ def state_bytes(k: int, frame_id: str = "") -> bytes:
 
 def write_states(path, n: int, chunk_bytes: int = 4096, **kwargs) -> None:
     with BagWriter(path, chunk_bytes=chunk_bytes, **kwargs) as writer:
-        connection = writer.add_topic("/vines/plant/state", STATE_TYPE)
+        connection = writer.add_topic(STATE_TOPIC, STATE_TYPE)
         for k in range(n):
             writer.write(connection, 1_000_000 * (k + 1), state_bytes(k))
 
@@ -93,6 +95,16 @@ def mcap_of(bag: Path) -> Path:
 def records(path: Path, **kwargs) -> list:
     with path.open("rb") as stream:
         return list(StreamReader(stream, emit_chunks=True, **kwargs).records)
+
+
+def record_ends(data: bytes) -> set[int]:
+    """Where each top-level record of a complete MCAP file ends (the spec: magic, then
+    records of opcode, uint64 length and content, then the magic)."""
+    ends, offset = set(), 8
+    while offset < len(data) - 8:
+        offset += 9 + int.from_bytes(data[offset + 1 : offset + 9], "little")
+        ends.add(offset)
+    return ends
 
 
 def chunk_messages(chunk: Chunk) -> list[Message]:
@@ -109,7 +121,7 @@ def test_written_bag_is_what_rosbag2s_mcap_plugin_writes(tmp_path):
     bag = tmp_path / "bag"
     with BagWriter(bag) as writer:
         connection = writer.add_topic(
-            topics.STATE.name, STATE_TYPE, [to_bag_qos(qos(topics.STATE))]
+            topics.MEASUREMENT.name, STATE_TYPE, [to_bag_qos(qos(topics.MEASUREMENT))]
         )
         writer.write(connection, 5, state_bytes(0))
     found = records(mcap_of(bag))
@@ -124,7 +136,7 @@ def test_written_bag_is_what_rosbag2s_mcap_plugin_writes(tmp_path):
     assert channel.message_encoding == "cdr"
     assert re.fullmatch(r"RIHS01_[0-9a-f]{64}", channel.metadata["topic_type_hash"])
     offered = yaml.safe_load(channel.metadata["offered_qos_profiles"])
-    assert offered[0]["depth"] == topics.STATE.depth
+    assert offered[0]["depth"] == topics.MEASUREMENT.depth
     assert offered[0]["reliability"] == "reliable" and offered[0]["durability"] == "volatile"
     metadata = {r.name: r.metadata for r in found if isinstance(r, Metadata)}
     assert metadata["rosbag2"] == {"ROS_DISTRO": "jazzy"}
@@ -165,7 +177,8 @@ def test_metadata_yaml_follows_rosbag2_version_9(tmp_path):
 
     bag = tmp_path / "bag"
     with BagWriter(bag, custom_data={"vines.log_time_clock": "sim"}) as writer:
-        state = writer.add_topic(topics.STATE.name, STATE_TYPE, [to_bag_qos(qos(topics.STATE))])
+        measurement = topics.MEASUREMENT
+        state = writer.add_topic(measurement.name, STATE_TYPE, [to_bag_qos(qos(measurement))])
         for k, t in enumerate((2_000, 1_000, 7_000)):
             writer.write(state, t, state_bytes(k))
     info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
@@ -228,10 +241,10 @@ KILLED_WRITER = textwrap.dedent(
     """
     import os, sys
     sys.path.insert(0, {tests!r})
-    from test_bag_io import state_bytes
+    from test_bag_io import STATE_TOPIC, STATE_TYPE, state_bytes
     from vines_ros.bag import BagWriter
     writer = BagWriter(sys.argv[1], chunk_bytes=4096)
-    connection = writer.add_topic("/vines/plant/state", "sensor_msgs/msg/JointState")
+    connection = writer.add_topic(STATE_TOPIC, STATE_TYPE)
     for k in range(int(sys.argv[2])):
         writer.write(connection, 1_000_000 * (k + 1), state_bytes(k))
     os.kill(os.getpid(), 9)
@@ -291,7 +304,7 @@ def test_salvage_of_a_file_torn_anywhere_recovers_every_complete_chunk(tmp_path)
         recovered = [m.data for m in read_raw_messages(tmp_path / f"out{i}")]
         assert report.total == len(recovered) == complete, cut
         assert recovered == expected[:complete], cut
-        if cut not in ends:
+        if cut not in record_ends(data):  # a record cut in two
             assert "torn tail" in report.summary(), cut
 
 
@@ -316,7 +329,7 @@ def test_salvage_skips_a_damaged_chunk_and_names_what_it_held(tmp_path):
     report = salvage_bag(bag, tmp_path / "out")
     lost = len(chunk_messages(chunks[damaged]))
     assert report.total == 500 - lost
-    assert report.dropped_messages == {"/vines/plant/state": lost}
+    assert report.dropped_messages == {STATE_TOPIC: lost}
     (line,) = report.dropped
     assert f"chunk {damaged} at offset {indexes[damaged].chunk_start_offset}" in line
     kept = [c for i, c in enumerate(chunks) if i != damaged]
@@ -329,7 +342,7 @@ SIGNALLED_WRITER = textwrap.dedent(
     """
     import sys
     sys.path.insert(0, {tests!r})
-    from test_bag_io import state_bytes
+    from test_bag_io import STATE_TOPIC, STATE_TYPE, state_bytes
     from vines_ros.bag import BagWriter
     from vines_ros.signals import StopSignal, stop_signals_raise
     data = [state_bytes(k) for k in range(1000)]
@@ -337,7 +350,7 @@ SIGNALLED_WRITER = textwrap.dedent(
     with stop_signals_raise():
         writer = BagWriter(sys.argv[1], chunk_bytes=1024)
         try:
-            connection = writer.add_topic("/vines/plant/state", "sensor_msgs/msg/JointState")
+            connection = writer.add_topic(STATE_TOPIC, STATE_TYPE)
             print("ready", flush=True)
             while True:
                 writer.write(connection, written + 1, data[written % 1000])
@@ -440,11 +453,12 @@ floats = st.lists(st.floats(allow_nan=False), max_size=4)
     ),
 )
 def test_cdr_views_decode_like_rosbags(states, arrays):
-    """The CDR views (and the layout-caching JointState decoder, over a sequence of messages
-    of changing layouts) give the fields rosbags' deserializer gives."""
+    """The CDR views (and the layout-caching JointState and array decoders, over a sequence
+    of messages of changing layouts) give the fields rosbags' deserializer gives."""
     store = typestore()
     types = store.types
     decoder = cdr_decoders()["sensor_msgs/msg/JointState"]
+    array_decoder = cdr_decoders()["std_msgs/msg/Float64MultiArray"]
     for frame_id, names, position, velocity, effort, sec, nanosec in states:
         msg = types[STATE_TYPE](
             header=types["std_msgs/msg/Header"](
@@ -474,9 +488,10 @@ def test_cdr_views_decode_like_rosbags(states, arrays):
             ),
             data=np.array(data_values, dtype=float),
         )
-        view = CDR_VIEWS[array_type](bytes(store.serialize_cdr(msg, array_type)))
-        assert [tuple(d) for d in view.layout.dim] == dims
-        assert view.layout.data_offset == len(dims) and list(view.data) == data_values
+        data = bytes(store.serialize_cdr(msg, array_type))
+        for view in (CDR_VIEWS[array_type](data), array_decoder(data), array_decoder(data)):
+            assert [tuple(d) for d in view.layout.dim] == dims
+            assert view.layout.data_offset == len(dims) and list(view.data) == data_values
 
 
 def test_a_cut_or_foreign_message_is_one_clear_error():
@@ -560,17 +575,26 @@ def test_a_run_without_plant_events_or_forcing_is_a_clear_error_not_a_free_decay
     assert run.decay_data().release_time is None
 
 
-def sample_messages(change):
-    """The short run's messages with the state sample number 100 changed by ``change``."""
+def sample_messages(change, number=100):
+    """The short run's messages with the sample number ``number`` (of the run, counted over
+    the samples messages) changed by ``change``."""
     from benchmarks.recorder_workload import run_messages
 
     result, description = short_run()
     messages = run_messages(result, description)
-    states = [i for i, (t, _) in enumerate(messages) if t == topics.STATE]
-    topic, msg = messages[states[100]]
-    sample = topics.decode_state(msg)
-    messages[states[100]] = (topic, topics.encode_state(change(sample)))
-    return messages, sample.t
+    first = 0
+    for i, (topic, msg) in enumerate(messages):
+        if topic != topics.SAMPLES:
+            continue
+        rows = topics.decode_samples(msg)
+        if first <= number < first + len(rows):
+            sample = rows[number - first]
+            rows[number - first] = change(sample)
+            changed = topics.tag_run(topics.encode_samples(rows), topics.run_id_of(msg))
+            messages[i] = (topic, changed)
+            return messages, sample.t
+        first += len(rows)
+    raise AssertionError(f"the run has {first} samples, not {number + 1}")
 
 
 @pytest.mark.parametrize(
@@ -590,7 +614,7 @@ def test_a_bad_sample_is_an_error_naming_topic_and_time(change, message):
         run.add(topic.name, msg)
     with pytest.raises(BagError, match=message) as error:
         run.decay_data()
-    assert str(error.value).startswith(topics.STATE.name)
+    assert str(error.value).startswith(topics.SAMPLES.name)
     assert re.search(r"t = \d+\.\d{9} s", str(error.value))
 
 
@@ -607,9 +631,89 @@ def test_a_second_connection_of_an_analysed_topic_with_another_type_is_a_clear_e
         for message in read_raw_messages(bag):
             connection = writer.add_topic(message.topic, message.msgtype)
             writer.write(connection, message.log_time_ns, message.data)
-        other = writer.add_topic(topics.STATE.name, "std_msgs/msg/String")
+        other = writer.add_topic(topics.SAMPLES.name, "std_msgs/msg/String")
         from rclpy.serialization import serialize_message
 
         writer.write(other, 10**9, serialize_message(String(data="not a state")))
     with pytest.raises(NotAVinesRunError, match="is recorded as std_msgs/msg/String"):
         read_run(mixed)
+
+
+FORMER_STATE = topics.Topic("/vines/plant/state", STATE_TYPE, depth=1000)
+"""The samples' topic before the batched samples: one JointState per sample."""
+
+
+def former_layout(messages):
+    """``messages`` as recorded before the batched samples: each sample of a samples message
+    a JointState of its own on /vines/plant/state (same run id)."""
+    former = []
+    for topic, msg in messages:
+        if topic == topics.SAMPLES:
+            run_id = topics.run_id_of(msg)
+            former += [
+                (FORMER_STATE, topics.tag_run(topics.encode_state(sample), run_id))
+                for sample in topics.decode_samples(msg)
+            ]
+        else:
+            former.append((topic, msg))
+    return former
+
+
+def test_a_bag_of_the_former_per_sample_state_topic_is_refused(tmp_path):
+    """A bag with its samples on /vines/plant/state and none on /vines/plant/samples cannot
+    be analysed: one clear NotAVinesRunError that says to record the run again. The same
+    messages with the samples in their current layout beside them read as without them."""
+    from benchmarks.recorder_workload import run_messages, write_bag
+
+    result, description = short_run()
+    messages = run_messages(result, description)
+    former = former_layout(messages)
+    assert sum(t == FORMER_STATE for t, _ in former) == len(result.samples.t)
+    write_bag(former, tmp_path / "former")
+    with pytest.raises(NotAVinesRunError, match="record the run again") as error:
+        read_run(tmp_path / "former")
+    assert FORMER_STATE.name in str(error.value) and topics.SAMPLES.name in str(error.value)
+
+    write_bag(messages, tmp_path / "current")
+    write_bag(former + [(t, m) for t, m in messages if t == topics.SAMPLES], tmp_path / "both")
+    current, both = (read_run(tmp_path / name).decay_data() for name in ("current", "both"))
+    np.testing.assert_array_equal(both.t, current.t)
+    np.testing.assert_array_equal(both.q1, result.samples.q1)
+
+
+def test_the_true_samples_are_the_ground_truth_at_the_sample_times():
+    """TRUE_SAMPLES messages beside the samples give ``ground_truth_data``: the decay data with
+    the exact state in place of the measured one; none without them; other times are an
+    error naming the topic."""
+    from dataclasses import replace
+
+    from benchmarks.recorder_workload import run_messages
+
+    result, description = short_run()
+    s = result.samples
+    measured = replace(s, q1=s.q1 + 1e-6, q2_dot=s.q2_dot - 1e-3)
+    messages = run_messages(replace(result, samples=measured), description, ground_truth=s)
+    true_messages = [m for t, m in messages if t == topics.TRUE_SAMPLES]
+    assert len(true_messages) == sum(t == topics.SAMPLES for t, _ in messages)
+    run = RunAssembler()
+    for topic, msg in messages:
+        run.add(topic.name, msg)
+    data, truth = run.decay_data(), run.ground_truth_data()
+    np.testing.assert_array_equal(data.q1, measured.q1)
+    for column in ("q1", "q1_dot", "q2", "q2_dot"):
+        np.testing.assert_array_equal(getattr(truth, column), getattr(s, column))
+    np.testing.assert_array_equal(truth.t, data.t)
+    np.testing.assert_array_equal(truth.e, data.e)
+    assert truth.noise is None and truth.release_time == data.release_time
+
+    exact = RunAssembler()
+    for topic, msg in run_messages(result, description):
+        exact.add(topic.name, msg)
+    assert exact.ground_truth_data() is None
+
+    short = RunAssembler()
+    for topic, msg in messages:
+        if not (topic == topics.TRUE_SAMPLES and msg is true_messages[-1]):
+            short.add(topic.name, msg)
+    with pytest.raises(BagError, match=topics.TRUE_SAMPLES.name):
+        short.ground_truth_data()

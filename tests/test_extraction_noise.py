@@ -25,7 +25,6 @@ from vines_decay_analyzer.extraction import DecayData, DecayDataError, extract_b
 from vines_decay_analyzer.noise import NormalizedNoise, normalized_noise, peak_crossings
 from vines_decay_analyzer.report import WIDE_C2_FRACTION, WIDE_SIGMA
 from vines_decay_analyzer.scoring import NOMINAL, score_against
-from vines_msgs_py import topics
 from vines_msgs_py.params import TABLE1
 
 EPS, R, LAM = TABLE1.epsilon, TABLE1.R, TABLE1.lam
@@ -96,6 +95,7 @@ def test_sample_bag_replay_keeps_the_live_values(capsys):
     assert main(["backbone", str(BAGS / "default_experiment"), "--json"]) == 0
     replay = json.loads(capsys.readouterr().out)
     live = json.loads((BAGS / "default_experiment.live.json").read_text())
+
     def without_intervals(points):
         return [{k: v for k, v in p.items() if k not in NEW_POINT_KEYS} for p in points]
 
@@ -342,9 +342,8 @@ def noisy_run(tmp_path_factory):
     exact = run_messages(result, {"rig": TABLE1.as_dict(), "scene": scene})
     write_bag(exact, exact_bag)
     description = {"rig": TABLE1.as_dict(), "scene": {**scene, "sensors": {"noise": noise}}}
-    messages = run_messages(replace(result, samples=noisy), description)
     # the plant's exact state beside the measured one (docs/interfaces.md, "Ground truth")
-    messages += [(topics.GROUND_TRUTH, msg) for topic, msg in exact if topic == topics.STATE]
+    messages = run_messages(replace(result, samples=noisy), description, ground_truth=s)
     write_bag(messages, noisy_bag)
     return exact_bag, noisy_bag, level
 
@@ -366,17 +365,19 @@ def test_vines_backbone_prints_the_intervals_of_a_noisy_bag(noisy_run, capsys, t
 
 
 def test_score_against_the_ground_truth_of_the_run(noisy_run, capsys):
-    """``--score``: the bag's /vines/plant/ground_truth extracted by the same estimator; the
+    """``--score``: the bag's /vines/plant/true_samples extracted by the same estimator; the
     points' errors against it and the coverage of their intervals."""
-    from vines_cli.backbone import recorded_ground_truth
     from vines_cli.main import main
     from vines_ros.bag import read_run
 
     exact_bag, noisy_bag, _ = noisy_run
-    truth = recorded_ground_truth(str(noisy_bag), read_run(noisy_bag).decay_data())
-    exact = read_run(exact_bag).decay_data()
-    assert np.array_equal(truth.q1, exact.q1) and truth.noise is None
-    assert recorded_ground_truth(str(exact_bag), exact) is None  # an exact chain records none
+    truth = read_run(noisy_bag).ground_truth_data()
+    exact_run = read_run(exact_bag)
+    exact = exact_run.decay_data()
+    assert np.array_equal(truth.t, exact.t) and truth.noise is None
+    for column in ("q1", "q1_dot", "q2", "q2_dot"):
+        assert np.array_equal(getattr(truth, column), getattr(exact, column)), column
+    assert exact_run.ground_truth_data() is None  # an exact chain records none
     assert main(["backbone", str(noisy_bag), "--score", "--json"]) == 0
     score = json.loads(capsys.readouterr().out)["score"]
     assert score["matched"] > 10 and score["unmatched"] == 0

@@ -1,27 +1,26 @@
 """The recording and replay fast paths give exactly what the full parses give: the run-id
 check (``RunGuard.accepts_raw``), a record's own time (``topics.raw_array_time``), the log
-time of a stamped message (``LogTimes``) and the bulk decoding of state samples
-(``cdr_views.decode_states``), on real messages and on every one-byte change and cut of them."""
+time of a stamped message (``LogTimes``) and the decoding of repeated array layouts
+(``cdr_views.ArrayDecoder``), on real messages and on every one-byte change and cut of them."""
 
 from __future__ import annotations
 
 import random
 
-import numpy as np
 import pytest
 from rclpy.serialization import serialize_message
 
-from vines_msgs_py import cdr, topics
+from vines_msgs_py import cdr, topics, wire
 from vines_msgs_py.excitation import ExcitationSegment
-from vines_msgs_py.state_cdr import serialize_states
-from vines_ros.bag.cdr_views import JointStateDecoder, decode_states
+from vines_ros.bag.cdr_views import ArrayDecoder, decode_float64_multi_array
 from vines_ros.recorder import LogTimes, own_time_ns
 from vines_ros.run_guard import RunGuard
 
 RUN = "0123456789abcdef"
 SAMPLE = topics.JointSample(0.25, 1e-3, 0.1, -1e-3, 0.2, 3.0)
 MESSAGES = {
-    topics.STATE: lambda: topics.encode_state(SAMPLE),
+    topics.MEASUREMENT: lambda: topics.encode_state(SAMPLE),
+    topics.SAMPLES: lambda: topics.encode_samples([SAMPLE, SAMPLE._replace(t=0.251)]),
     topics.PLANT_EVENTS: lambda: topics.encode_record("impact", {"t": 1.0, "wall": -1.0}),
     topics.COMMAND: lambda: topics.encode_command(0.5, [ExcitationSegment(0.5, 1e-3, 0.0, 6.0)]),
     topics.PLL_STATUS: lambda: topics.encode_status(2.5, "locked", {"sigma_c": 0.1}),
@@ -71,41 +70,56 @@ def test_run_id_fast_path_agrees_with_the_parse(tagged):
 
 def test_run_id_fast_path_follows_an_adopted_id(tagged):
     guard = RunGuard("")
-    assert not guard.accepts_raw(topics.STATE, tagged[topics.STATE])
+    assert not guard.accepts_raw(topics.SAMPLES, tagged[topics.SAMPLES])
     guard.run_id = RUN
-    assert guard.accepts_raw(topics.STATE, tagged[topics.STATE])
+    assert guard.accepts_raw(topics.SAMPLES, tagged[topics.SAMPLES])
     guard.run_id = "other"
-    assert not guard.accepts_raw(topics.STATE, tagged[topics.STATE])
+    assert not guard.accepts_raw(topics.SAMPLES, tagged[topics.SAMPLES])
 
 
 def test_record_time_fast_path_agrees_with_the_parse(tagged):
-    for topic in (topics.PLANT_EVENTS, topics.COMMAND):
+    expected = {topics.PLANT_EVENTS: 1.0, topics.COMMAND: 0.5, topics.SAMPLES: SAMPLE.t}
+    for topic, t in expected.items():
         data = tagged[topic]
-        assert topics.raw_array_time(data) == (1.0 if topic is topics.PLANT_EVENTS else 0.5)
+        assert topics.raw_array_time(data) == t
         for variant in _variants(data, 2):
             assert topics.raw_array_time(variant) == _slow_array_time(variant), variant
 
 
 def test_stamped_log_time_fast_path_agrees(tagged):
-    for topic in (topics.STATE, topics.PLL_STATUS):
+    for topic in (topics.MEASUREMENT, topics.PLL_STATUS):
         for variant in _variants(tagged[topic], 3):
             own = own_time_ns(variant)
             if own is not None:
                 assert LogTimes()(topic, variant) == own
 
 
-def test_bulk_state_decoding_equals_one_by_one():
-    rng = np.random.default_rng(7)
-    n = 500
-    t = 0.5 + np.arange(n) / 1000.0
-    columns = [rng.normal(size=n) for _ in range(5)]
-    messages = serialize_states(RUN, t, *columns)
-    messages[3] = serialize_message(topics.tag_run(topics.encode_state(SAMPLE), RUN))
-    one_by_one = JointStateDecoder()
-    expected = np.array([topics.decode_state(one_by_one(m)) for m in messages], dtype=float)
-    values = decode_states(messages, JointStateDecoder())
-    assert values is not None
-    np.testing.assert_array_equal(values, expected)
-    # another layout (another run id, so another length) among them: no bulk decoding
-    messages[10] = serialize_states("r", t[:1], *(c[:1] for c in columns))[0]
-    assert decode_states(messages, JointStateDecoder()) is None
+def _parsed(data: bytes):
+    try:
+        return decode_float64_multi_array(data)
+    except ValueError as exc:
+        return type(exc)
+
+
+def test_repeated_array_layouts_decode_as_the_full_parse(tagged):
+    """After a layout was learned, every one-byte change and cut of each array message (and
+    wire's zero-padded bytes) decodes as the full parse decodes it, or fails the same way."""
+    samples = wire.samples_bytes(RUN, [[SAMPLE.t, 0.251], *([x, x] for x in SAMPLE[1:])])
+    arrays = [tagged[t] for t in (topics.PLANT_EVENTS, topics.COMMAND, topics.SAMPLES)]
+    for data in [*arrays, samples]:
+        decoder = ArrayDecoder()
+        assert decoder(data) == decode_float64_multi_array(data)
+        for variant in _variants(data, 4):
+            try:
+                got = decoder(variant)
+            except ValueError as exc:
+                got = type(exc)
+            assert got == _parsed(variant), variant
+
+
+def test_array_decoder_keeps_a_bounded_number_of_layouts():
+    decoder = ArrayDecoder()
+    for k in range(1, 3 * ArrayDecoder.LAYOUTS_KEPT):
+        data = wire.record_bytes(RUN, "impact", {f"f{i}": float(i) for i in range(k)})
+        assert topics.decode_record(decoder(data)).fields["f0"] == 0.0
+    assert len(decoder._layouts) == ArrayDecoder.LAYOUTS_KEPT

@@ -37,7 +37,7 @@ def test_every_published_message_is_recorded(recorded):
     bag, analyzer = recorded
     assert analyzer["gaps"] == {}
     published = {t: c["published"] for t, c in analyzer["messages"].items() if c["published"]}
-    for name in (topics.STATE, topics.MEASUREMENT, topics.COMMAND, topics.CLOCK, topics.PLL_LOOP):
+    for name in (topics.SAMPLES, topics.MEASUREMENT, topics.COMMAND, topics.CLOCK, topics.PLL_LOOP):
         assert published.get(name.name, 0) > 100, name.name
     reader = open_bag(bag)
     try:
@@ -47,22 +47,50 @@ def test_every_published_message_is_recorded(recorded):
     assert dict(in_bag) == {t: n for t, n in published.items() if t != topics.CLOCK.name}
 
 
-def test_log_times_are_the_sample_times_in_sim_time(recorded):
-    """Every state sample's log time is its own stamp (one log time per sample, not one per
-    control step), and the bag says the log times are sim time."""
-    bag, _ = recorded
-    state = [m for m in read_raw_messages(bag) if m.topic == topics.STATE.name]
+def read_samples(bag) -> tuple[dict, list[tuple[int, list[topics.JointSample]]]]:
+    """The bag's description and its samples messages as (log time, samples)."""
     reader = open_bag(bag)
     try:
-        stamps = [
-            topics.stamp_nanoseconds(reader.deserialize(raw, c.msgtype).header.stamp)
-            for c, _, raw in reader.messages()
-            if c.topic == topics.STATE.name
-        ]
+        description, messages = None, []
+        for c, log_time, raw in reader.messages():
+            if c.topic == topics.SAMPLES.name:
+                samples = topics.decode_samples(reader.deserialize(raw, c.msgtype))
+                messages.append((log_time, samples))
+            elif c.topic == topics.DESCRIPTION.name:
+                description = topics.decode_description(reader.deserialize(raw, c.msgtype))
     finally:
         reader.close()
-    assert [m.log_time_ns for m in state] == stamps
-    assert len(set(stamps)) == len(stamps) > 1000
+    return description, messages
+
+
+def test_every_sample_is_recorded_one_message_per_control_interval(recorded):
+    """The samples messages hold every sample of the scene's grid t0 + k / rate over its
+    duration: the sample at t0 alone, then those of each control interval (t_{n-1}, t_n]."""
+    bag, _ = recorded
+    description, messages = read_samples(bag)
+    scene = description["scene"]
+    rate, t0 = scene["output"]["sample_rate"], description["t0"]
+    period = description["control_period"]
+    n_samples = round(scene["duration"] * rate) + 1
+    times = [s.t for _, samples in messages for s in samples]
+    assert times == [t0 + k / rate for k in range(n_samples)]
+    assert n_samples > 1000
+    assert [s.t for s in messages[0][1]] == [t0]
+    intervals = round(scene["duration"] / period)
+    assert len(messages) == 1 + intervals
+    for n, (_, samples) in enumerate(messages[1:], start=1):
+        assert all(t0 + (n - 1) * period < s.t <= t0 + n * period for s in samples), n
+
+
+def test_log_times_are_the_sample_times_in_sim_time(recorded):
+    """Every samples message's log time is its first sample's time (to 1 ns; one log time
+    per control interval), and the bag says the log times are sim time."""
+    bag, _ = recorded
+    raw = [m for m in read_raw_messages(bag) if m.topic == topics.SAMPLES.name]
+    _, messages = read_samples(bag)
+    stamps = [round(samples[0].t * topics.NS_PER_S) for _, samples in messages]
+    assert [m.log_time_ns for m in raw] == [log_time for log_time, _ in messages] == stamps
+    assert len(set(stamps)) == len(stamps) > 100
     assert bag_log_time_clock(bag) == "sim"
 
 
@@ -97,7 +125,9 @@ def test_messages_are_in_order_and_commands_answer_measurements(recorded):
             decoded.setdefault(connection.topic, []).append(msg)
     finally:
         reader.close()
-    state_t = np.array([topics.decode_state(m).t for m in decoded[topics.STATE.name]])
+    state_t = np.array(
+        [s.t for m in decoded[topics.SAMPLES.name] for s in topics.decode_samples(m)]
+    )
     measured_t = [topics.decode_state(m).t for m in decoded[topics.MEASUREMENT.name]]
     answered_t = [topics.decode_command(m).t_control for m in decoded[topics.COMMAND.name]]
     assert np.all(np.diff(state_t) > 0.0)

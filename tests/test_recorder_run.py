@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import math
 
 import pytest
 from mcap.reader import make_reader
@@ -21,7 +22,7 @@ from benchmarks.recorder_workload import (
 )
 from vines_msgs_py import topics
 from vines_ros.analyzer_node import AnalyzerNode
-from vines_ros.bag import bag_log_time_clock, open_bag, read_raw_messages
+from vines_ros.bag import CDR_VIEWS, bag_log_time_clock, open_bag, read_raw_messages
 from vines_ros.qos import qos
 
 pytestmark = pytest.mark.ros
@@ -88,18 +89,45 @@ def test_every_published_message_is_in_the_bag_in_order(ros, messages, tmp_path)
             (channel.topic, message.log_time, msg)
             for _, channel, message, msg in reader.iter_decoded_messages(log_time_order=False)
         ]
-    state = [topics.decode_state(m) for name, _, m in decoded if name == topics.STATE.name]
-    sent_state = [topics.decode_state(m) for t, m in messages if t == topics.STATE]
-    assert state == sent_state
 
-    # log times: a sample's is its own stamp (full resolution), a record's its t; the others'
-    # (the description), the latest of those
-    stamps = [round(s.t * 1e9) for s in sent_state]
-    assert [t for name, t, _ in decoded if name == topics.STATE.name] == stamps
+    def samples_of(msgs) -> list[topics.JointSample]:
+        return [s for m in msgs for s in topics.decode_samples(m)]
+
+    recorded_samples = [m for name, _, m in decoded if name == topics.SAMPLES.name]
+    sent_samples = [m for t, m in messages if t == topics.SAMPLES]
+    assert len(recorded_samples) == len(sent_samples)
+    assert samples_of(recorded_samples) == samples_of(sent_samples)
+    # every sample of the 500 Hz grid from t0 = 0 to the run's end (the first control instant
+    # 2 s or more after the release), in one message per control interval (t_{n-1}, t_n]
+    # after the message of the sample at t0
+    times = [s.t for s in samples_of(sent_samples)]
+    assert times == [k / 500.0 for k in range(len(times))]
+    description = topics.decode_description(messages[0][1])
+    control_period = description["control_period"]
+    decay = description["scene"]["end"]["decay_duration"]
+    (release,) = [
+        topics.decode_record(m).fields["t"]
+        for t, m in messages
+        if t == topics.PLL_EVENTS and topics.decode_record(m).kind == "release"
+    ]
+    assert release + decay <= times[-1] < release + decay + control_period
+    assert [s.t for s in topics.decode_samples(sent_samples[0])] == [0.0]
+    intervals = []
+    for msg in sent_samples[1:]:
+        t = [s.t for s in topics.decode_samples(msg)]
+        n = math.ceil(t[-1] / control_period - 1e-6)
+        assert (n - 1) * control_period + 1e-9 < t[0] and t[-1] <= n * control_period + 1e-9
+        intervals.append(n)
+    assert intervals == list(range(1, len(intervals) + 1))  # one message per interval
+
+    # log times: a samples message's is its first sample's time, a record's its t; the
+    # others' (the description), the latest of those
+    stamps = [round(topics.decode_samples(m)[0].t * 1e9) for m in sent_samples]
+    assert [t for name, t, _ in decoded if name == topics.SAMPLES.name] == stamps
     latest, others = 0, []
     for name, log_time, msg in decoded:
-        if name == topics.STATE.name:
-            latest = log_time
+        if name == topics.SAMPLES.name:
+            latest = max(latest, log_time)
         elif name in (topics.PLANT_EVENTS.name, topics.PLL_EVENTS.name) and "t" in (
             fields := topics.decode_record(msg).fields
         ):
@@ -127,16 +155,16 @@ def test_live_analysis_equals_replay_of_the_bag(ros, messages, tmp_path):
     assert any(p["regime"] == "active" for p in live["points"])
 
 
-def publish_states(ros, node, n):
-    """Publish ``n`` joint states 1 ms apart (t = 0, 1, ... ms) once the recorder listens."""
+def publish_samples(ros, node, n):
+    """Publish ``n`` samples messages 1 ms apart (message k: the samples at k ms and at
+    k + 0.5 ms) once the recorder listens."""
     publisher = node.create_publisher(
-        topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
+        topics.SAMPLES.msg_class(), topics.SAMPLES.name, qos(topics.SAMPLES)
     )
     assert ros.spin_until(lambda: publisher.get_subscription_count() > 0, 10.0)
     for k in range(n):
-        publisher.publish(
-            topics.encode_state(topics.JointSample(k * 1e-3, 0.0, 0.0, 0.0, 0.0, 0.0))
-        )
+        rows = [(t, 0.0, 0.0, 0.0, 0.0, 0.0) for t in (k * 1e-3, (k + 0.5) * 1e-3)]
+        publisher.publish(topics.encode_samples(rows))
 
 
 def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
@@ -146,14 +174,20 @@ def test_missing_messages_are_reported_as_gaps(ros, tmp_path):
     from vines_ros.recorder import Recorder
 
     node = ros.add(rclpy.create_node("recorder_only", context=ros.context))
-    recorder = Recorder(node, tmp_path / "bag", [topics.STATE])
-    publish_states(ros, node, 3)
-    count = recorder.counts[topics.STATE.name]
+    recorder = Recorder(node, tmp_path / "bag", [topics.SAMPLES])
+    publish_samples(ros, node, 3)
+    count = recorder.counts[topics.SAMPLES.name]
     assert ros.spin_until(lambda: count.received == 3, 10.0)
-    recorder.expect_published({topics.STATE.name: 5})
+    recorder.expect_published({topics.SAMPLES.name: 5})
     report = recorder.close()
-    assert report.gaps == {topics.STATE.name: 2}
+    assert report.gaps == {topics.SAMPLES.name: 2}
     assert "3 received / 5 published  (2 MISSING)" in report.summary()
+    in_bag = [
+        s.t
+        for m in read_raw_messages(tmp_path / "bag")
+        for s in topics.decode_samples(CDR_VIEWS[m.msgtype](m.data))
+    ]
+    assert in_bag == [t for k in range(3) for t in (k * 1e-3, (k + 0.5) * 1e-3)]
     assert recorder.close().gaps == report.gaps  # idempotent
 
 
@@ -176,27 +210,27 @@ def test_the_accept_hook_keeps_refused_messages_out_of_the_bag_and_counts_them(r
     """A message ``accept`` refuses is neither written nor tapped, and counts as rejected."""
     import rclpy
 
-    from vines_ros.recorder import Recorder, own_time_ns
+    from vines_ros.recorder import Recorder
 
     def even_milliseconds(topic: str, data: bytes) -> bool:
-        return own_time_ns(data) // 1_000_000 % 2 == 0
+        return round(topics.raw_array_time(data) * 1e3) % 2 == 0
 
     tapped = []
     node = ros.add(rclpy.create_node("recorder_with_accept", context=ros.context))
     recorder = Recorder(
         node,
         tmp_path / "bag",
-        [topics.STATE],
+        [topics.SAMPLES],
         accept=even_milliseconds,
         tap=lambda topic, data: tapped.append(data),
-        tapped=[topics.STATE.name],
+        tapped=[topics.SAMPLES.name],
     )
-    publish_states(ros, node, 6)
-    count = recorder.counts[topics.STATE.name]
+    publish_samples(ros, node, 6)
+    count = recorder.counts[topics.SAMPLES.name]
     assert ros.spin_until(lambda: count.received + count.rejected == 6, 10.0)
     report = recorder.close()
     assert (count.received, count.rejected) == (3, 3)
     recorded = [m.log_time_ns for m in read_raw_messages(tmp_path / "bag")]
     assert recorded == [0, 2_000_000, 4_000_000]
-    assert [own_time_ns(data) for data in tapped] == recorded
+    assert [round(topics.raw_array_time(d) * 1e9) for d in tapped] == recorded
     assert "3 rejected (foreign or malformed)" in report.summary()

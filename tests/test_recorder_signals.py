@@ -19,9 +19,10 @@ import time
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from vines_msgs_py import topics
+from vines_msgs_py import topics, wire
 from vines_ros.bag import (
     DEFAULT_CHUNK_BYTES,
     BrokenBagError,
@@ -37,7 +38,9 @@ from vines_ros.shm import clean_dead_shared_memory
 pytestmark = [pytest.mark.ros]
 
 RATE = 2000.0
-"""State messages per second the test publishes (paced, well below the recorder's speed)."""
+"""Samples messages per second the test publishes (paced, well below the recorder's speed)."""
+PER_MESSAGE = 5
+"""Samples in each of the test's samples messages (a control interval's worth)."""
 MCAP_MESSAGE_OVERHEAD = 31
 """Opcode, record length, channel id, sequence, log and publish times of an MCAP message."""
 
@@ -68,17 +71,18 @@ RUN_ID = "signals-test"
 """The run id the analyzer accepts (its run guard drops messages without it)."""
 
 
-class StatePublisher:
-    """Publishes state samples numbered by q1 = k at :data:`RATE`, tagged with :data:`TAG`."""
+class SamplesPublisher:
+    """Publishes samples messages at :data:`RATE`, message k holding the :data:`PER_MESSAGE`
+    samples numbered by q1 = k * PER_MESSAGE + i, tagged with :data:`TAG` (base_force)."""
 
     def __init__(self, ros) -> None:
         import rclpy
 
-        node = ros.add(rclpy.create_node("numbered_state", context=ros.context))
+        node = ros.add(rclpy.create_node("numbered_samples", context=ros.context))
         self.publisher = node.create_publisher(
-            topics.STATE.msg_class(), topics.STATE.name, qos(topics.STATE)
+            topics.SAMPLES.msg_class(), topics.SAMPLES.name, qos(topics.SAMPLES)
         )
-        self.sent = 0
+        self.sent = 0  # messages
 
     def wait_matched(self, timeout: float) -> None:
         deadline = time.monotonic() + timeout
@@ -87,7 +91,7 @@ class StatePublisher:
             time.sleep(0.02)
 
     def wait_delivered(self, timeout: float) -> None:
-        """Every sample so far acknowledged by the analyzer's reader (reliable QoS)."""
+        """Every message so far acknowledged by the analyzer's reader (reliable QoS)."""
         from rclpy.duration import Duration
 
         acked = self.publisher.wait_for_all_acked(Duration(nanoseconds=int(timeout * 1e9)))
@@ -97,20 +101,28 @@ class StatePublisher:
         start = time.monotonic()
         while (elapsed := time.monotonic() - start) < seconds:
             while self.sent < (elapsed + 0.01) * RATE:
-                sample = topics.JointSample(self.sent * 1e-3, float(self.sent), 0.0, 0.0, 0.0, TAG)
-                self.publisher.publish(topics.tag_run(topics.encode_state(sample), RUN_ID))
+                self.publisher.publish(numbered_samples(self.sent))
                 self.sent += 1
             time.sleep(0.005)
 
 
+def numbered_samples(k: int) -> bytes:
+    """The serialized samples message number ``k`` of :class:`SamplesPublisher`."""
+    numbers = np.arange(k * PER_MESSAGE, (k + 1) * PER_MESSAGE, dtype=float)
+    zeros = np.zeros(PER_MESSAGE)
+    columns = [numbers * 1e-3, numbers, zeros, zeros, zeros, np.full(PER_MESSAGE, TAG)]
+    return wire.samples_bytes(RUN_ID, columns)
+
+
 def recorded_numbers(bag) -> list[int]:
-    """The q1 numbers of this test's recorded state samples, in bag order."""
+    """The q1 numbers of this test's recorded samples, in bag order."""
     from rclpy.serialization import deserialize_message
 
-    cls = topics.STATE.msg_class()
+    cls = topics.SAMPLES.msg_class()
     samples = [
-        topics.decode_state(deserialize_message(m.data, cls))
-        for m in read_raw_messages(bag, [topics.STATE.name])
+        s
+        for m in read_raw_messages(bag, [topics.SAMPLES.name])
+        for s in topics.decode_samples(deserialize_message(m.data, cls))
     ]
     return [int(s.q1) for s in samples if s.base_force == TAG]
 
@@ -133,7 +145,7 @@ def test_stop_signal_mid_run_leaves_a_valid_complete_bag(ros, tmp_path, no_shm_l
     bag = tmp_path / "bag"
     proc = start_analyzer(ros, bag)
     try:
-        publisher = StatePublisher(ros)
+        publisher = SamplesPublisher(ros)
         publisher.wait_matched(20.0)
         publisher.publish_for(1.0)
         before_quiet = publisher.sent
@@ -147,14 +159,15 @@ def test_stop_signal_mid_run_leaves_a_valid_complete_bag(ros, tmp_path, no_shm_l
     assert check.intact, check.problems
     numbers = recorded_numbers(bag)
     assert numbers == list(range(len(numbers)))  # in order, no hole
-    assert before_quiet <= len(numbers) <= publisher.sent
+    assert len(numbers) % PER_MESSAGE == 0  # whole messages
+    assert before_quiet * PER_MESSAGE <= len(numbers) <= publisher.sent * PER_MESSAGE
 
 
 def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
     bag = tmp_path / "bag"
     proc = start_analyzer(ros, bag)
     try:
-        publisher = StatePublisher(ros)
+        publisher = SamplesPublisher(ros)
         publisher.wait_matched(20.0)
         publisher.publish_for(2.0)
         publisher.wait_delivered(20.0)  # nothing left in flight in DDS when the kill comes
@@ -167,21 +180,17 @@ def test_sigkill_mid_run_then_salvage_recovers_all_but_one_chunk(ros, tmp_path):
     assert not check_bag(bag).intact
     report = salvage_bag(bag, tmp_path / "salvaged")
     numbers = recorded_numbers(tmp_path / "salvaged")
-    assert report.messages[topics.STATE.name] >= len(numbers)
     assert numbers == list(range(len(numbers)))
-    record = len(_state_cdr()) + MCAP_MESSAGE_OVERHEAD
+    assert len(numbers) % PER_MESSAGE == 0
+    received = len(numbers) // PER_MESSAGE  # messages
+    assert report.messages[topics.SAMPLES.name] >= received
+    record = len(numbered_samples(0)) + MCAP_MESSAGE_OVERHEAD
     per_chunk = DEFAULT_CHUNK_BYTES // record + 1
     in_flight = int(0.25 * RATE)  # acknowledged but not yet taken by a callback (generous)
-    lost = publisher.sent - len(numbers)
-    print(f"\nSIGKILL: {lost} of {publisher.sent} samples lost; salvage: {report.summary()}")
+    lost = publisher.sent - received
+    print(f"\nSIGKILL: {lost} of {publisher.sent} messages lost; salvage: {report.summary()}")
     assert lost <= min(per_chunk, DEFAULT_FLUSH_PERIOD * RATE) + in_flight
     assert "never closed" in report.summary()  # what the writer held in memory is named
-
-
-def _state_cdr() -> bytes:
-    from rclpy.serialization import serialize_message
-
-    return serialize_message(topics.encode_state(topics.JointSample(0.0, 0.0, 0.0, 0.0, 0.0, 0.0)))
 
 
 # --- a signal to any node of a real run ----------------------------------------------------

@@ -8,6 +8,7 @@ import textwrap
 
 import pytest
 
+from vines_msgs_py import topics
 from vines_ros.domain import DOMAIN_ID_RANGE, reserve_domain_id
 from vines_ros.handshake import format_wait_for, parse_wait_for
 
@@ -50,7 +51,7 @@ def test_another_process_never_gets_a_domain_id_this_one_holds():
 
 
 def test_wait_for_round_trip_and_errors():
-    counts = {"/vines/plant/state": 2, "/clock": 1}
+    counts = {topics.SAMPLES.name: 2, topics.TRUE_SAMPLES.name: 2, "/clock": 1}
     assert parse_wait_for(format_wait_for(counts)) == counts
     assert format_wait_for({"/clock": 0}) == []  # a zero count is no condition
     for bad in ("/clock", "clock=1", "/clock=x"):

@@ -28,7 +28,7 @@ INTRUDER = "intruder"
 def intruder_messages() -> dict[topics.Topic, list]:
     """What a stranger on the domain might publish on each topic the rig listens to: empty
     or malformed messages, and well-formed ones carrying another run id (an ``end`` record,
-    a command 72x the PLL's amplitude at the current instant, a measurement, a state)."""
+    a command 72x the PLL's amplitude at the current instant, a measurement, samples)."""
     Array = topics.COMMAND.msg_class()
     loud = [ExcitationSegment(0.0, 0.05, 0.0, 6.0)]
     sample = topics.JointSample(0.0, 1.0, 0.0, 0.0, 0.0, 0.0)
@@ -42,7 +42,7 @@ def intruder_messages() -> dict[topics.Topic, list]:
         topics.PLANT_EVENTS: [Array(), topics.tag_run(forged_end, INTRUDER), forged_end],
         topics.PLL_EVENTS: [topics.tag_run(forged_end, INTRUDER)],
         topics.MEASUREMENT: [topics.tag_run(topics.encode_state(sample), INTRUDER)],
-        topics.STATE: [topics.tag_run(topics.encode_state(sample), INTRUDER)],
+        topics.SAMPLES: [topics.tag_run(topics.encode_samples([sample, sample]), INTRUDER)],
     }
 
 
@@ -94,8 +94,8 @@ def test_intruders_are_ignored_and_counted(ros):
 
 def test_intruders_never_reach_the_bag(ros, tmp_path):
     """Recorded with a stranger on the domain: the bag holds exactly the run's own messages
-    (every state sample the plant published, none of the intruder's); the rest is counted."""
-    from vines_ros.bag import read_run
+    (every samples message the plant published, none of the intruder's); the rest is counted."""
+    from vines_ros.bag import read_raw_messages, read_run
 
     scene = load_scene("paper_experiment", SHORT)
     add_intruder(ros)
@@ -104,10 +104,14 @@ def test_intruders_never_reach_the_bag(ros, tmp_path):
     analyzer = result.analyzer_summary
     assert analyzer["gaps"] == {}
     published = topics.published_counts(result.ends["plant"])
+    recorded = list(read_raw_messages(tmp_path / "bag", [topics.SAMPLES.name]))
+    assert len(recorded) == published[topics.SAMPLES.name] > 100
+    # every sample of the scene's grid, none of the intruder's (q1 = 1 m)
     samples = read_run(tmp_path / "bag").samples
-    assert len(samples) == published[topics.STATE.name] > 1000
-    assert all(s.q1 != 1.0 for s in samples)  # the intruder's state has q1 = 1 m
-    for topic in (topics.STATE, topics.COMMAND, topics.PLANT_EVENTS, topics.MEASUREMENT):
+    n = round(scene.duration * scene.sample_rate) + 1
+    assert [s.t for s in samples] == [scene.t0 + k / scene.sample_rate for k in range(n)]
+    assert n > 1000 and all(s.q1 != 1.0 for s in samples)
+    for topic in (topics.SAMPLES, topics.COMMAND, topics.PLANT_EVENTS, topics.MEASUREMENT):
         assert analyzer["rejected"][topic.name] > 0, topic.name
 
 

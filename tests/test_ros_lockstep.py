@@ -13,6 +13,7 @@ from vines_experiment.scene import load_scene
 from vines_msgs_py import topics
 from vines_msgs_py.excitation import ExcitationSegment
 from vines_rig_sim.plant import ImpactPlant
+from vines_ros.bag import open_bag, read_run
 from vines_ros.launcher import RunPlan, run_in_process
 
 pytestmark = pytest.mark.ros
@@ -47,8 +48,8 @@ def test_a_scene_starts_only_the_nodes_it_needs(tmp_path):
     recorded = plan_for_scene(free, cli_args(record=str(tmp_path / "bag")))
     assert recorded.nodes == ("plant", "analyzer")
     # without a recorder nobody waits for samples, so the plant serializes none
-    assert topics.STATE.name not in plan_for_scene(pll, cli_args()).wait_for("plant")
-    assert recorded.wait_for("plant")[topics.STATE.name] == 1
+    assert topics.SAMPLES.name not in plan_for_scene(pll, cli_args()).wait_for("plant")
+    assert recorded.wait_for("plant")[topics.SAMPLES.name] == 1
 
 
 @pytest.mark.parametrize("ros", ["events", "single"], indirect=True)
@@ -79,7 +80,7 @@ def test_lockstep_locks_releases_at_zero_crossing_and_equals_headless(ros, tmp_p
     assert (
         topics.published_counts(result.ends["pll"])[topics.COMMAND.name] == reference.control_steps
     )
-    assert published[topics.STATE.name] == 0
+    assert published[topics.SAMPLES.name] == published[topics.TRUE_SAMPLES.name] == 0
 
     # the drive is switched off exactly at a zero crossing of the segment it ends
     fields = ("t_start", "amplitude", "phase", "omega")
@@ -123,8 +124,12 @@ def test_record_hook_starts_the_analyzer_before_the_plant_publishes(ros, tmp_pat
     published = topics.published_counts(result.ends["plant"])
     for topic, count in published.items():
         assert counts[topic]["received"] == count, topic
-    samples = round(result.sim_time_s * scene.sample_rate) + 1  # t0 included
-    assert counts[topics.STATE.name]["received"] == samples
+    # one samples message per control interval and one for t0, every sample in them
+    intervals = round((result.sim_time_s - scene.t0) * scene.pll.control_rate)
+    assert counts[topics.SAMPLES.name]["received"] == 1 + intervals
+    samples = round((result.sim_time_s - scene.t0) * scene.sample_rate) + 1  # t0 included
+    times = read_run(bag).sample_values()[:, 0]
+    assert times.tolist() == [scene.t0 + k / scene.sample_rate for k in range(samples)]
     assert recording["backbone"]["points"]
 
 
@@ -145,3 +150,35 @@ def test_free_decay_starts_no_pll_and_equals_the_headless_plant(ros, tmp_path):
     published = topics.published_counts(result.ends["plant"])
     assert published[topics.CLOCK.name] == 0  # nobody follows /clock: none is built
     assert published[topics.MEASUREMENT.name] == 0  # no controller: no lock-step token
+
+
+def test_a_recorded_free_decay_publishes_the_measurement_at_every_control_instant(ros, tmp_path):
+    """Without a PLL nobody needs the lock-step token, but the recorder subscribes to the
+    control-rate JointState (live plots): the plant then publishes it after every control
+    interval, the state at t_n, beside the samples."""
+    scene = load_scene("paper_experiment", ["excitation={mode: free}", "pll=", "duration=1.0"])
+    bag = tmp_path / "bag"
+    plan = RunPlan(scene, nodes=("plant", "analyzer"), record_dir=bag)
+    result = run_in_process(plan, context=ros.context, executor=ros.executor, timeout=60)
+    assert not result.analyzer_summary["gaps"]
+    reader = open_bag(bag)
+    try:
+        measurements = [
+            topics.decode_state(reader.deserialize(raw, c.msgtype))
+            for c, _, raw in reader.messages()
+            if c.topic == topics.MEASUREMENT.name
+        ]
+    finally:
+        reader.close()
+    run = read_run(bag)
+    control_period = run.description["control_period"]  # the plant's grid, without a PLL
+    n = round(scene.duration / control_period)
+    assert topics.published_counts(result.ends["plant"])[topics.MEASUREMENT.name] == n
+    expected_t = [scene.t0 + k * control_period for k in range(1, n + 1)]
+    assert [m.t for m in measurements] == pytest.approx(expected_t, rel=0, abs=1e-9)
+    values = run.sample_values()
+    on_instants = {round(row[0] * scene.sample_rate): row for row in values}
+    for m in measurements:  # the samples at the control instants are the same states
+        row = on_instants[round(m.t * scene.sample_rate)]
+        assert m.q1 == pytest.approx(row[1], rel=1e-12, abs=1e-15)
+        assert m.q2 == pytest.approx(row[3], rel=1e-12, abs=1e-15)

@@ -31,9 +31,45 @@ def through_rclpy(msg, topic: topics.Topic):
 @pytest.mark.parametrize("reader", [through_rclpy, through_rosbags])
 def test_state_round_trip_keeps_every_field(reader):
     sample = topics.JointSample(12.345678901, 0.0123, -0.45, 0.0071, 1.25e-3, -3.5)
-    decoded = topics.decode_state(reader(topics.encode_state(sample), topics.STATE))
+    decoded = topics.decode_state(reader(topics.encode_state(sample), topics.MEASUREMENT))
     assert decoded[1:] == sample[1:]  # float64 fields exact
     assert abs(decoded.t - sample.t) <= 0.5e-9 + 1e-15  # the stamp has ns resolution
+
+
+@pytest.mark.parametrize("reader", [through_rclpy, through_rosbags])
+@pytest.mark.parametrize("k", [1, 2, 10, 1000])
+def test_samples_round_trip_keeps_every_value_exactly(reader, k):
+    """k samples in one k x 6 message: every value float64-exact, times not rounded to ns."""
+    rng = np.random.default_rng(k)
+    t = 12.345678901 + np.arange(k) / 3000.0  # times off the ns grid
+    rows = np.column_stack([t, *(rng.normal(scale=10.0 ** rng.integers(-8, 8), size=(5, k)))])
+    msg = topics.tag_run(topics.encode_samples(rows), "0123456789abcdef")
+    decoded = reader(msg, topics.SAMPLES)
+    assert [(d.label, d.size, d.stride) for d in decoded.layout.dim] == [
+        ("run=0123456789abcdef", 1, 6 * k),
+        ("sample", k, 6 * k),
+        ("t,q1,q1_dot,q2,q2_dot,base_force", 6, 6),
+    ]
+    assert decoded.layout.data_offset == 0
+    samples = topics.decode_samples(decoded)
+    assert samples == [topics.JointSample(*row) for row in rows.tolist()]
+    assert topics.run_id_of(decoded) == "0123456789abcdef"
+    assert topics.raw_array_time(serialize_message(msg)) == t[0]
+
+
+def test_samples_need_rows_of_six_values_and_decode_only_samples():
+    with pytest.raises(ValueError, match="k >= 1"):
+        topics.encode_samples([])
+    with pytest.raises(ValueError, match="k >= 1"):
+        topics.encode_samples([(0.0, 1.0, 2.0, 3.0, 4.0)])
+    with pytest.raises(ValueError, match="not a samples message"):
+        topics.decode_samples(topics.encode_record("impact", {"t": 1.0}))
+    with pytest.raises(ValueError, match="not a samples message"):
+        topics.decode_samples(topics.encode_command(0.5, []))
+    short = topics.encode_samples([SAMPLE, SAMPLE])
+    short.data = short.data[:-1]
+    with pytest.raises(ValueError, match="11 values for 2 samples"):
+        topics.decode_samples(short)
 
 
 def test_state_arrays_have_equal_length():
@@ -96,6 +132,7 @@ def test_end_record_is_recognised_without_decoding(run_id):
 SAMPLE = topics.JointSample(0.25, 1e-3, 0.1, -1e-3, 0.2, 3.0)
 TAGGED_MESSAGES = {
     "state": lambda: topics.encode_state(SAMPLE),
+    "samples": lambda: topics.encode_samples([SAMPLE, SAMPLE._replace(t=0.251)]),
     "record": lambda: topics.encode_record("impact", {"t": 1.0, "wall": -1.0}),
     "command": lambda: topics.encode_command(0.5, [ExcitationSegment(0.5, 1e-3, 0.0, 6.0)]),
     "status": lambda: topics.encode_status(2.5, "locked", {"sigma_c": 0.1}),
@@ -137,7 +174,7 @@ def test_foreign_messages_carry_no_run_id():
 
 
 def test_end_record_counts():
-    counts = {topics.STATE.name: 1234, topics.CLOCK.name: 7}
+    counts = {topics.SAMPLES.name: 1234, topics.TRUE_SAMPLES.name: 1234, topics.CLOCK.name: 7}
     msg = topics.encode_record(topics.END_EVENT, topics.end_fields(counts))
     assert (
         topics.published_counts(topics.decode_record(through_rosbags(msg, topics.PLANT_EVENTS)))
@@ -192,25 +229,3 @@ def test_all_topics_have_importable_types():
     for topic in topics.ALL_TOPICS:
         assert topic.msg_class().__name__ == topic.type_name.rsplit("/", 1)[1]
         assert qos(topic).depth == topic.depth
-
-
-@pytest.mark.parametrize("run_id", ["", "abc", "0123456789abcdef", "r" * 63])
-def test_bulk_serialized_states_decode_like_encoded_ones(run_id):
-    """state_cdr's records are what encode_state + rclpy give: rclpy and rosbags decode them
-    to the same message, stamps rounded as stamp_fields rounds them."""
-    from vines_msgs_py.state_cdr import serialize_states
-
-    rng = np.random.default_rng(7)
-    n = 50
-    t = np.concatenate([[0.0, 0.5e-9, 1.5e-9, 2.0**-20], np.sort(rng.uniform(0.0, 1e4, n - 4))])
-    columns = [rng.normal(scale=10.0 ** rng.integers(-8, 8), size=n) for _ in range(5)]
-    rows = serialize_states(run_id, t, *columns)
-    assert len(rows) == n
-    for i, data in enumerate(rows):
-        sample = topics.JointSample(t[i], *(float(c[i]) for c in columns))
-        reference = topics.tag_run(topics.encode_state(sample), run_id)
-        assert len(data) == len(serialize_message(reference))
-        assert deserialize_message(data, topics.STATE.msg_class()) == reference
-        decoded = TYPESTORE.deserialize_cdr(data, topics.STATE.type_name)
-        assert topics.decode_state(decoded) == topics.decode_state(reference)
-        assert topics.raw_run_id(topics.STATE.type_name, data) == run_id

@@ -246,3 +246,30 @@ def test_is_stable_is_the_eigenvalue_test():
     assert np.array_equal(th.is_stable(matrices), expected)
     assert th.is_stable([[-1.0, 0.0], [0.0, -2.0]]) is True
     assert th.is_stable([[-np.inf, 0.0], [0.0, -1.0]]) is False  # the fold of the SIM
+
+
+@FAST
+@given(st.floats(0.05, 0.95), st.floats(0.0, 0.2))
+def test_existence_bound_is_the_minimum_of_the_resonant_forcing(r, c):
+    """No point of a fine grid of the right branch (64) lies below the bound; with σ < 0 it
+    is the border (55) at that σ (the fold of (54) is then the resonance), above it else."""
+    from dataclasses import replace
+
+    from vines_theory.existence import existence_bound
+
+    rig = replace(TABLE1, r=r, c=c * TABLE1.c * 10)
+    G, sigma = existence_bound.__wrapped__(rig)
+    border = th.G_min(rig.R, rig.lam, sigma)
+    if sigma < 0.0:
+        assert G == pytest.approx(border, rel=1e-9)
+    else:
+        assert G >= border * (1.0 - 1e-12)
+    B = float(th.B_min(rig.R)) * np.linspace(1.0, 4.0, 20001)
+    assert G <= np.min(_forcing_along_sim(B, rig.R, rig.lam)) * (1.0 + 1e-12)
+
+
+def test_golden_minimum_finds_a_known_minimizer():
+    from vines_theory.existence import golden_minimum
+
+    x = golden_minimum(lambda u: (u - 0.3) ** 2 + math.cosh(u - 0.3), 0.0, 1.0, xatol=1e-12)
+    assert abs(x - 0.3) < 1e-7  # a flat minimum: f's rounding (1e-16) limits x to ~sqrt(eps)

@@ -92,7 +92,7 @@ def run_backbone(args: argparse.Namespace) -> int:
         written = write_plots(report, data, plot_dir, args.figure_format, args.dpi)
     result = report.to_json()
     if args.score:
-        result["score"] = score_run(run, report, data.rig.omega0, args.bag)
+        result["score"] = score_run(run, report, data.rig.omega0)
     if args.json:
         json.dump({**result, "bag": str(args.bag)}, sys.stdout, indent=2, allow_nan=False)
         print()
@@ -107,52 +107,20 @@ class NoGroundTruthError(VinesError):
     """``--score`` on a run that recorded no ground truth."""
 
 
-def score_run(run: Any, report: Any, omega0: float, bag: str | None = None) -> dict[str, Any]:
+def score_run(run: Any, report: Any, omega0: float) -> dict[str, Any]:
     """``report`` against the run's ground truth extracted by the same estimator
     (:func:`~vines_decay_analyzer.scoring.score_against`), as JSON."""
     from vines_decay_analyzer.extraction import extract_backbone
     from vines_decay_analyzer.scoring import score_against
 
-    ground_truth = getattr(run, "ground_truth_data", None)
-    if callable(ground_truth):
-        truth_data = ground_truth()
-    else:
-        truth_data = None if bag is None else recorded_ground_truth(bag, run.decay_data())
+    truth_data = run.ground_truth_data()
     if truth_data is None:
         raise NoGroundTruthError(
             "--score: the bag holds no ground truth (the exact state a run with a noisy "
-            "measurement chain records on /vines/plant/ground_truth)"
+            "measurement chain records on /vines/plant/true_samples)"
         )
     truth = extract_backbone(truth_data, estimator=report.estimator)
     return score_against(report, truth, omega0).to_json()
-
-
-def recorded_ground_truth(bag: str, data: Any) -> Any:
-    """The bag's ``/vines/plant/ground_truth`` (docs/interfaces.md, "Ground truth") as the
-    DecayData ``data`` with the exact state in place of the measured one; None if the bag has
-    none. (Read here until the bag's RunAssembler offers ``ground_truth_data()``.)"""
-    from dataclasses import replace
-
-    import numpy as np
-
-    from vines_msgs_py import topics
-    from vines_ros.bag import BagError, read_raw_messages
-    from vines_ros.bag.cdr_views import cdr_decoders, decode_states
-
-    decode = cdr_decoders()[topics.GROUND_TRUTH.type_name]
-    raw = [m.data for m in read_raw_messages(bag, [topics.GROUND_TRUTH.name])]
-    if not raw:
-        return None
-    values = decode_states(raw, decode)
-    if values is None:
-        values = np.array([topics.decode_state(decode(message)) for message in raw], dtype=float)
-    if values.shape[0] != data.t.size or not np.array_equal(values[:, 0], data.t):
-        raise BagError(
-            f"{topics.GROUND_TRUTH.name}: {values.shape[0]} samples whose times are not those "
-            f"of the {data.t.size} state samples (one per sample, same stamps)"
-        )
-    q1, q1_dot, q2, q2_dot = (values[:, k] for k in range(1, 5))
-    return replace(data, q1=q1, q1_dot=q1_dot, q2=q2, q2_dot=q2_dot, noise=None)
 
 
 def _number(value: float | None, spec: str = ".5g") -> str:

@@ -25,12 +25,10 @@ import os
 import sys
 import time
 from collections import Counter
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from types import TracebackType
 from typing import TextIO
-
-import numpy as np
 
 from vines_experiment import limits, measurement_chain
 from vines_experiment.actuator_model import ActuatorModel, apply_segment
@@ -44,6 +42,13 @@ from vines_experiment.closed_loop import (
 from vines_experiment.excitation_level import resonance_warnings
 from vines_experiment.plant_driver import events_capped, new_plant
 from vines_experiment.regime import SettleWindow, describe, impact_regime, is_backbone_regime
+from vines_experiment.sample_csv import (
+    FLOAT_FORMAT,
+    SAMPLE_BLOCK,
+    SAMPLE_COLUMNS,
+    sample_csv,
+    sample_lines,
+)
 from vines_experiment.sampling import SampleGrid, sample_times
 from vines_experiment.scene import Scene
 from vines_msgs_py.checks import json_safe
@@ -76,7 +81,6 @@ __all__ = [
     "write_summary",
 ]
 
-SAMPLE_COLUMNS = ("t", "q1", "q1_dot", "q2", "q2_dot", "v", "w", "v_prime", "w_prime", "e")
 IMPACT_COLUMNS = ("t", "wall", "rel_vel_before", "rel_vel_after", "q1", "q1_dot", "q2", "q2_dot")
 EVENT_COLUMNS = (
     "t",
@@ -97,14 +101,10 @@ OUTPUT_FILES = (
 measurement chain)."""
 GROUND_TRUTH_FILE = "ground_truth.csv"
 PARTIAL_SUFFIX = ".partial"
-FLOAT_FORMAT = "%.17g"
-SAMPLE_LINE = ",".join([FLOAT_FORMAT] * len(SAMPLE_COLUMNS)) + "\n"
 CHUNKS = 100
 """An open-loop run advances in at least this many chunks, so that progress can be shown
 (more when a chunk would be longer than ``limits.CHUNK_SPAN_S`` or hold more than half of
 ``limits.MAX_SAMPLES_PER_CHUNK`` samples)."""
-SAMPLE_BLOCK = 1024
-"""Samples formatted at a time (and buffered at most, from the closed loop's short steps)."""
 
 
 class SimulateError(VinesError, RuntimeError):
@@ -116,20 +116,6 @@ def _float(value: float) -> str:
 
 
 # --- the lines of the files ---
-def sample_lines(rig: RigParameters, samples: Samples) -> Iterable[str]:
-    """samples.csv rows: SI state, normalized v, w, v', w' (Eqs. 4-6, d/dtau), base
-    displacement e; in blocks of at most SAMPLE_BLOCK rows."""
-    for start in range(0, len(samples), SAMPLE_BLOCK):
-        part = slice(start, start + SAMPLE_BLOCK)
-        q1, q1_dot, q2, q2_dot = (samples.q1[part], samples.q1_dot[part], samples.q2[part],
-                                  samples.q2_dot[part])  # fmt: skip
-        v, w, v_prime, w_prime = rig.to_normalized_state(q1, q1_dot, q2, q2_dot)
-        table = np.column_stack(
-            (samples.t[part], q1, q1_dot, q2, q2_dot, v, w, v_prime, w_prime, samples.e[part])
-        )
-        yield "".join([SAMPLE_LINE % tuple(row) for row in table.tolist()])
-
-
 def impact_line(e: ImpactEvent) -> str:
     """impacts.csv row: time, wall, relative velocity before/after, the state after."""
     s = e.state
@@ -224,6 +210,7 @@ class RunFiles:
         self.out_dir = out_dir
         self.names = names
         self.streams: dict[str, TextIO] = {}
+        self.on_discard: list[Callable[[], None]] = []  # e.g. stop a forked sample writer
         try:
             for name in OUTPUT_FILES:  # partial files of an earlier run that was killed
                 self._partial(name).unlink(missing_ok=True)
@@ -265,6 +252,9 @@ class RunFiles:
 
     def discard(self) -> None:
         """Close and remove the temporary files (nothing once committed)."""
+        for cleanup in self.on_discard:
+            cleanup()
+        self.on_discard = []
         self._close()
         for name in (*self.streams, "summary.json"):
             self._partial(name).unlink(missing_ok=True)
@@ -280,15 +270,19 @@ class RunWriter:
     events at the same time.
     """
 
-    def __init__(self, rig: RigParameters, files: RunFiles) -> None:
+    def __init__(self, rig: RigParameters, files: RunFiles, expected_samples: int = 0) -> None:
+        """``expected_samples``: about how many samples the run writes (a forked formatter
+        pays only for many, :func:`vines_experiment.sample_csv.sample_csv`)."""
         self.rig = rig
-        self.samples_csv = files.streams["samples.csv"]
         self.impacts_csv = files.streams["impacts.csv"]
         self.events_csv = files.streams["events.csv"]
-        self.samples_csv.write(_header(SAMPLE_COLUMNS))
-        self.truth_csv = files.streams.get(GROUND_TRUTH_FILE)  # with a measurement chain
-        if self.truth_csv is not None:
-            self.truth_csv.write(_header(SAMPLE_COLUMNS))
+        self.sample_files = []  # samples.csv, and ground_truth.csv with a measurement chain
+        for name in ("samples.csv", GROUND_TRUTH_FILE):
+            if name in files.streams:
+                files.streams[name].write(_header(SAMPLE_COLUMNS))
+                self.sample_files.append(sample_csv(files.streams[name], rig, expected_samples))
+                files.on_discard.append(self.sample_files[-1].abort)
+        self.has_truth = len(self.sample_files) == 2
         self._truth: list[Samples] = []
         self.impacts_csv.write(_header(IMPACT_COLUMNS))
         self.events_csv.write(_header(EVENT_COLUMNS))
@@ -305,7 +299,7 @@ class RunWriter:
         if count == 0:
             return
         self.sample_count += count
-        if self.truth_csv is not None and ground_truth is not None:
+        if self.has_truth and ground_truth is not None:
             self._truth.append(ground_truth)
         self._buffered.append(samples)
         self._buffered_count += count
@@ -313,11 +307,9 @@ class RunWriter:
             self._flush_samples()
 
     def _flush_samples(self) -> None:
-        for stream, parts in ((self.samples_csv, self._buffered), (self.truth_csv, self._truth)):
-            if stream is None or not parts:
-                continue
-            block = parts[0] if len(parts) == 1 else Samples.concatenate(parts)
-            stream.writelines(sample_lines(self.rig, block))
+        for writer, parts in zip(self.sample_files, (self._buffered, self._truth), strict=False):
+            if parts:
+                writer.write(parts[0] if len(parts) == 1 else Samples.concatenate(parts))
         self._buffered, self._buffered_count, self._truth = [], 0, []
 
     def add_plant_events(self, events: list[PlantEvent]) -> None:
@@ -337,11 +329,13 @@ class RunWriter:
             bisect.insort_right(self._pending, e, key=lambda p: p.t)
 
     def close(self) -> None:
-        """Write what is buffered and the remaining PLL events."""
+        """Write what is buffered and the remaining PLL events; wait for the samples files."""
         self._flush_samples()
         for e in self._pending:
             self.events_csv.write(event_line(e))
         self._pending = []
+        for writer in self.sample_files:
+            writer.close()
 
 
 class PLLRunWriter(RunWriter):
@@ -349,7 +343,9 @@ class PLLRunWriter(RunWriter):
     files plus pll.csv, and the impacts of the settle window."""
 
     def __init__(self, scene: Scene, files: RunFiles) -> None:
-        super().__init__(scene.rig, files)
+        super().__init__(
+            scene.rig, files, SampleGrid(scene.t0, scene.duration, scene.sample_rate).count
+        )
         assert scene.pll is not None  # run_pll_scene checks it
         self.pll_csv = files.streams["pll.csv"]
         self.pll_csv.write(_header(PLL_COLUMNS))
@@ -444,7 +440,9 @@ def run_scene(
     out_dir = output_directory(out_dir, force)
     names = ("samples.csv", "impacts.csv", "events.csv", *_truth_file(scene))
     with RunFiles(out_dir, names) as files:
-        writer = RunWriter(scene.rig, files)
+        writer = RunWriter(
+            scene.rig, files, SampleGrid(scene.t0, scene.duration, scene.sample_rate).count
+        )
         started = time.perf_counter()
         plant = new_plant(scene)
         energy_initial = plant.energy()
@@ -461,6 +459,11 @@ def run_scene(
         _add_sensors(summary, scene)
         files.commit(summary)
     return summary
+
+
+def scene_sample_count(scene: Scene) -> int:
+    """The samples of ``scene`` at most (a closed loop may end sooner, on inactivity)."""
+    return SampleGrid(scene.t0, scene.duration, scene.sample_rate).count
 
 
 def open_loop_chunks(scene: Scene, sample_count: int) -> int:

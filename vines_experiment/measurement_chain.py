@@ -14,7 +14,7 @@ PCG64 generator seeded from ``SeedSequence(seed, spawn_key=(stream,))``:
 * stream :data:`MEASUREMENT_STREAM` (0): the controller's input, one value per control
   instant t_n (n = 0, 1, ... as the controller asks for them);
 * stream :data:`SAMPLE_STREAM` (1): the output samples at ``output.sample_rate`` (grid
-  index k = 0, 1, ...), what samples.csv and ``/vines/plant/state`` carry.
+  index k = 0, 1, ...), what samples.csv and ``/vines/plant/samples`` carry.
 
 Within a stream, each instant draws one standard normal per noisy channel, in the order q1,
 q1_dot, q2, q2_dot (channels without noise draw nothing): instant-major, so a block of
@@ -42,7 +42,7 @@ from vines_rig_sim.phases import SCALAR_SAMPLES
 MEASUREMENT_STREAM = 0
 """Stream of the controller's measurements at the control instants."""
 SAMPLE_STREAM = 1
-"""Stream of the output samples (samples.csv, /vines/plant/state)."""
+"""Stream of the output samples (samples.csv, /vines/plant/samples)."""
 
 
 def stream_generator(seed: int, stream: int) -> np.random.Generator:

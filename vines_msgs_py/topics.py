@@ -49,12 +49,13 @@ class Topic:
         return message_class(self.type_name)
 
 
-STATE = Topic("/vines/plant/state", "sensor_msgs/msg/JointState", depth=1000)
-"""Output samples at ``output.sample_rate`` (for recording and analysis): the measured values
-when the scene has a measurement chain (``sensors:``, docs/sensors.md)."""
-GROUND_TRUTH = Topic("/vines/plant/ground_truth", "sensor_msgs/msg/JointState", depth=1000)
-"""The plant's exact state at the times of the STATE samples (same layout and run id),
-published only when the scene has a measurement chain (else STATE is exact)."""
+SAMPLES = Topic("/vines/plant/samples", "std_msgs/msg/Float64MultiArray", depth=1000)
+"""Every output sample at ``output.sample_rate`` (for recording and analysis), the samples of
+one control interval per message (:func:`encode_samples`): the measured values when the
+scene has a measurement chain (``sensors:``, docs/sensors.md)."""
+TRUE_SAMPLES = Topic("/vines/plant/true_samples", "std_msgs/msg/Float64MultiArray", depth=1000)
+"""The plant's exact state at the times of the SAMPLES (same layout and run id), published
+only when the scene has a measurement chain (else SAMPLES are exact)."""
 MEASUREMENT = Topic("/vines/plant/measurement", "sensor_msgs/msg/JointState", depth=100)
 """The state at every control instant t_n: the controller's input and the lock-step token."""
 COMMAND = Topic("/vines/excitation/command", "std_msgs/msg/Float64MultiArray", depth=100)
@@ -71,8 +72,8 @@ BACKBONE = Topic("/vines/analyzer/backbone", "std_msgs/msg/String", depth=1, tra
 plus the key ``run_id``."""
 
 ALL_TOPICS = (
-    STATE,
-    GROUND_TRUTH,
+    SAMPLES,
+    TRUE_SAMPLES,
     MEASUREMENT,
     COMMAND,
     PLANT_EVENTS,
@@ -147,7 +148,7 @@ def encode_state(sample: JointSample, msg: Any = None) -> Any:
     """JointState: names [primary, particle], position [q1, q2], velocity [q1', q2'],
     effort [k e + c e', 0]; stamp = sample time. All three arrays have length 2 (rclpy pads
     after an empty float64[] and rosbags then rejects the message)."""
-    msg = msg if msg is not None else STATE.msg_class()()
+    msg = msg if msg is not None else MEASUREMENT.msg_class()()
     _set_stamp(msg.header, sample.t)
     msg.name = list(JOINT_NAMES)
     msg.position = [float(sample.q1), float(sample.q2)]
@@ -167,6 +168,53 @@ def decode_state(msg: Any) -> JointSample:
         q2_dot=float(msg.velocity[1]),
         base_force=float(msg.effort[0]),
     )
+
+
+# --- output samples: std_msgs/Float64MultiArray, k x 6 -----------------------------
+SAMPLE_COLUMNS = JointSample._fields
+"""The columns of a samples message: t [s], q1 [m], q1_dot [m/s], q2 [m], q2_dot [m/s],
+base_force [N] (exact float64; times are the sample grid's, not rounded to ns)."""
+
+
+def encode_samples(samples: Iterable[Iterable[float]], msg: Any = None) -> Any:
+    """k samples (rows in :data:`SAMPLE_COLUMNS` order, k >= 1) as one k x 6 array: ``dim =
+    [run (1), sample (k), "t,q1,q1_dot,q2,q2_dot,base_force" (6)]``, ``data_offset = 0``,
+    row-major ``data``. (:func:`vines_msgs_py.wire.samples_bytes` builds the same bytes in
+    bulk.)"""
+    dimension = message_class("std_msgs/msg/MultiArrayDimension")
+    rows = [[float(x) for x in row] for row in samples]
+    if not rows or any(len(row) != len(SAMPLE_COLUMNS) for row in rows):
+        raise ValueError(f"samples need k >= 1 rows of {len(SAMPLE_COLUMNS)} values")
+    k, width = len(rows), len(SAMPLE_COLUMNS)
+    msg = msg if msg is not None else SAMPLES.msg_class()()
+    msg.layout.dim = [
+        _run_dimension(width * k),
+        dimension(label="sample", size=k, stride=width * k),
+        dimension(label=",".join(SAMPLE_COLUMNS), size=width, stride=width),
+    ]
+    msg.layout.data_offset = 0
+    msg.data = [value for row in rows for value in row]
+    return msg
+
+
+def decode_samples(msg: Any) -> list[JointSample]:
+    """The samples of a samples message; ValueError for anything else."""
+    dims = _run_dims(msg, "samples message")
+    if (
+        len(dims) != 2
+        or dims[0].label != "sample"
+        or dims[1].label != ",".join(SAMPLE_COLUMNS)
+        or msg.layout.data_offset != 0
+    ):
+        raise ValueError(f"not a samples message (columns must be {SAMPLE_COLUMNS})")
+    data = [float(x) for x in msg.data]
+    width, k = len(SAMPLE_COLUMNS), dims[0].size
+    if k < 1 or len(data) != width * k:
+        raise ValueError(f"samples message has {len(data)} values for {k} samples")
+    strides = (msg.layout.dim[0].stride, dims[0].stride, dims[1].size, dims[1].stride)
+    if strides != (width * k, width * k, width, width):
+        raise ValueError(f"samples message: dimension sizes and strides {strides} are not k x 6")
+    return [JointSample(*data[i : i + width]) for i in range(0, len(data), width)]
 
 
 # --- the run id: which run a message belongs to ------------------------------------
@@ -249,7 +297,8 @@ _F64 = struct.Struct("<d")
 def raw_array_time(data: bytes) -> float | None:
     """The time [s] a vines Float64MultiArray is about, from its serialized bytes: the ``t``
     field of a record (its first field, by :func:`encode_record`'s convention for events and
-    loop records) or a command's ``t_control``. None for anything else or malformed bytes."""
+    loop records), the first sample's ``t`` of a samples message or a command's
+    ``t_control``. None for anything else or malformed bytes."""
     if data[:2] == RAW_ID_CDR_START:
         return _raw_array_time_le(data)
     try:
@@ -317,29 +366,40 @@ class Record(NamedTuple):
     fields: dict[str, float]
 
 
+@functools.cache
+def _field_names(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 def flatten_fields(values: Any, prefix: str = "") -> dict[str, float]:
     """Numeric leaves of a dataclass instance or a nested mapping as dotted names
     (``state.q1``); strings and None are skipped. No deep copy (unlike ``asdict``)."""
     if dataclasses.is_dataclass(values):
-        items = ((f.name, getattr(values, f.name)) for f in dataclasses.fields(values))
+        cls: type = type(values)
+        items = ((name, getattr(values, name)) for name in _field_names(cls))
     else:
         items = values.items()
     flat: dict[str, float] = {}
     for key, value in items:
-        name = f"{prefix}{key}"
-        if isinstance(value, Mapping) or dataclasses.is_dataclass(value):
-            flat.update(flatten_fields(value, prefix=f"{name}."))
-        elif isinstance(value, bool | int | float):
-            flat[name] = float(value)
+        if isinstance(value, bool | int | float):  # the common case first
+            flat[prefix + key] = float(value)
+        elif isinstance(value, Mapping) or dataclasses.is_dataclass(value):
+            flat.update(flatten_fields(value, prefix=f"{prefix}{key}."))
     return flat
 
 
-def encode_record(kind: str, fields: Mapping[str, float], msg: Any = None) -> Any:
-    names = list(fields)
+def check_record_names(kind: str, names: Iterable[str]) -> None:
+    """ValueError unless a record of ``kind`` with field ``names`` can be encoded."""
+    names = list(names)
     if not names:
         raise ValueError(f"record {kind!r} needs at least one field (an empty float64[] is padded)")
     if any("," in name for name in names) or "," in kind:
         raise ValueError(f"record names must not contain ',': {kind!r} {names}")
+
+
+def encode_record(kind: str, fields: Mapping[str, float], msg: Any = None) -> Any:
+    names = list(fields)
+    check_record_names(kind, names)
     dimension = message_class("std_msgs/msg/MultiArrayDimension")
     msg = msg if msg is not None else PLANT_EVENTS.msg_class()()
     msg.layout.dim = [

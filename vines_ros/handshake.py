@@ -8,7 +8,7 @@ from vines_msgs_py.errors import VinesError
 
 
 def parse_wait_for(entries) -> dict[str, int]:
-    """``["/vines/plant/state=2", ...]`` -> {topic: minimum matched subscribers}."""
+    """``["/vines/plant/samples=2", ...]`` -> {topic: minimum matched subscribers}."""
     counts: dict[str, int] = {}
     for entry in entries or ():
         topic, sep, count = str(entry).rpartition("=")

@@ -30,10 +30,10 @@ from rclpy.clock import Clock, ClockType
 
 from vines_experiment.plant_driver import Interval, PlantDriver
 from vines_experiment.realtime import CommandWatchdog, TickSchedule, ticks_per_control
-from vines_msgs_py import topics
+from vines_msgs_py import topics, wire
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.excitation import ExcitationCommand
-from vines_msgs_py.state_cdr import serialize_states
+from vines_ros.bag.cdr_views import ArrayDecoder
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import PlantSettings
@@ -77,19 +77,20 @@ class PlantNode(VinesNode):
         self.schedule: TickSchedule | None = None
         # lock-step: measurement out -> command in [s], the last ROUND_TRIPS_KEPT of them
         self.round_trips: deque[float] = deque(maxlen=ROUND_TRIPS_KEPT)
+        self._decode_command = ArrayDecoder()  # fast for the run's fixed layouts
         if self.guard.adopting:  # started by hand: this run's id is drawn here
             self.guard.run_id = new_run_id()
             self.get_logger().info(f"run id {self.guard.run_id}")
 
-        self.state_pub = CountingPublisher(self, topics.STATE, self.guard)
+        self.samples_pub = CountingPublisher(self, topics.SAMPLES, self.guard)
         # exact states beside the measured ones (docs/sensors.md); only with a chain
-        self.truth_pub = CountingPublisher(self, topics.GROUND_TRUTH, self.guard)
+        self.truth_pub = CountingPublisher(self, topics.TRUE_SAMPLES, self.guard)
         self.measurement_pub = CountingPublisher(self, topics.MEASUREMENT, self.guard)
         self.events_pub = CountingPublisher(self, topics.PLANT_EVENTS, self.guard)
         self.clock_pub = CountingPublisher(self, topics.CLOCK, self.guard)
         self.description_pub = CountingPublisher(self, topics.DESCRIPTION, self.guard)
         self._outputs = [
-            self.state_pub,
+            self.samples_pub,
             self.truth_pub,
             self.measurement_pub,
             self.events_pub,
@@ -98,19 +99,20 @@ class PlantNode(VinesNode):
         ]
         extra = []
         if self.driver.chain is not None:  # whoever records the state records its truth
-            need = settings.wait_counts().get(topics.STATE.name, 0)
+            need = settings.wait_counts().get(topics.SAMPLES.name, 0)
             extra.append(
                 (
-                    f"{topics.GROUND_TRUTH.name}: {need} subscribers",
+                    f"{topics.TRUE_SAMPLES.name}: {need} subscribers",
                     lambda: self.truth_pub.publisher.get_subscription_count() >= need,
                 )
             )
         if self.controlled:
-            self._command_sub = self.create_subscription(
+            self._command_sub = self.create_subscription(  # raw: decoded from its bytes
                 topics.COMMAND.msg_class(),
                 topics.COMMAND.name,
                 self._on_command,
                 qos(topics.COMMAND),
+                raw=True,
             )
             extra.append(
                 ("a command publisher", lambda: self._command_sub.get_publisher_count() > 0)
@@ -169,19 +171,19 @@ class PlantNode(VinesNode):
     # --- lock-step: the two halves of closed_loop_step -------------------------------------
     def _advance(self, t: float) -> None:
         """Advance the plant to ``t``; publish samples, events and the clock on the way."""
-        interval = self.driver.advance(t, with_samples=self.state_pub.wanted)
+        interval = self.driver.advance(t, with_samples=self.samples_pub.wanted)
         if interval.samples is not None and len(interval.samples):
             self._publish_samples(interval)
         self._publish_events(interval.events)
         if self.clock_pub.wanted:
-            self.clock_pub.publish(topics.encode_clock(t))
+            self.clock_pub.publish_clock(t)
 
     def _publish_control_instant(self) -> None:
         t_n = self.driver.cut_time(self.n)
         self._measurement_sent = time.perf_counter()
         if self.measurement_pub.wanted:
             state = self.driver.measurement()
-            self.measurement_pub.publish(topics.encode_state(self._current_sample(t_n, state)))
+            self.measurement_pub.publish_state(self._current_sample(t_n, state))
 
     def _check_stall(self) -> None:
         """Lock-step: the controller must answer within ``stall_timeout`` s of wall time."""
@@ -193,12 +195,12 @@ class PlantNode(VinesNode):
                 f"for {silence:.1f} s of wall time (stall_timeout): the controller is gone"
             )
 
-    def _on_command(self, msg) -> None:
+    def _on_command(self, data: bytes) -> None:
         """Apply the run's own well-formed commands; count and drop every other one."""
-        if self.finished or not self.guard.accepts(topics.COMMAND.name, msg):
+        if self.finished or not self.guard.accepts_raw(topics.COMMAND, data):
             return
         try:
-            decoded = topics.decode_command(msg)
+            decoded = topics.decode_command(self._decode_command(data))
             command = ExcitationCommand.checked(
                 decoded.t_control, decoded.drive_state, decoded.segments
             )
@@ -239,6 +241,7 @@ class PlantNode(VinesNode):
                 return
             self.n += 1
             self._advance(self.driver.cut_time(self.n))
+            self._publish_control_instant()  # the control-rate JointState (live plots)
 
     # --- real time ----------------------------------------------------------------------------
     def _start_realtime(self) -> None:
@@ -273,7 +276,7 @@ class PlantNode(VinesNode):
             t = self._tick_time(self.k)
             self._advance(t)
             n, at_control = divmod(self.k, self.ticks_per_control)
-            if self.controlled and at_control == 0 and self.driver.on_grid(n):
+            if at_control == 0 and self.driver.on_grid(n):  # without a PLL: every tick
                 self.n = n
                 self._publish_control_instant()
             if self.controlled and self.watchdog.check(t):
@@ -293,7 +296,7 @@ class PlantNode(VinesNode):
             f"no excitation command for {silence:.3f} s: excitation off at t = {rest.t_start:.6f} s"
         )
         fields = {"t": t, "silence": silence, "switch_off": rest.t_start}
-        self.events_pub.publish(topics.encode_record("watchdog", fields))
+        self.events_pub.publish_record("watchdog", fields)
         self._publish_events(self.plant.pop_events())
 
     def close(self) -> None:
@@ -312,7 +315,7 @@ class PlantNode(VinesNode):
             )
             self._advance(min(rest.t_start, self.driver.t_limit))
             fields = {"t": self.plant.t, "switch_off": rest.t_start}
-            self.events_pub.publish(topics.encode_record("teardown", fields))
+            self.events_pub.publish_record("teardown", fields)
         self.finished = True
 
     def _publish_late_ticks(self) -> None:
@@ -323,7 +326,7 @@ class PlantNode(VinesNode):
                 f"{int(summary['count'])} of {int(summary['ticks'])} ticks late "
                 f"(p99 {summary['lateness_p99'] * 1e3:.2f} ms)"
             )
-        self.events_pub.publish(topics.encode_record("late_ticks", {"t": self.plant.t, **summary}))
+        self.events_pub.publish_record("late_ticks", {"t": self.plant.t, **summary})
 
     # --- publishing --------------------------------------------------------------------------
     def _current_sample(self, t: float, state=None) -> topics.JointSample:
@@ -333,7 +336,7 @@ class PlantNode(VinesNode):
         return topics.JointSample(t, state.q1, state.q1_dot, state.q2, state.q2_dot, force)
 
     def _publish_samples(self, interval: Interval) -> None:
-        """The interval's samples, serialized in bulk (:mod:`vines_msgs_py.state_cdr`)."""
+        """The interval's samples: one message per topic (``wire.samples_bytes``)."""
         samples = interval.samples
         assert samples is not None
         pending = [ev.segment for ev in interval.events if ev.type == "excitation"]
@@ -343,34 +346,29 @@ class PlantNode(VinesNode):
             while pending and pending[0].t_start <= t:
                 segment = pending.pop(0)
             force[i] = self.driver.base_force(segment, t, e)
-        outputs = [(self.state_pub, samples)]
+        outputs = [(self.samples_pub, samples)]
         if interval.ground_truth is not None and self.truth_pub.wanted:
             outputs.append((self.truth_pub, interval.ground_truth))
-        for publisher, values in outputs:
-            for data in serialize_states(
-                self.guard.run_id,
-                values.t,
-                values.q1,
-                values.q1_dot,
-                values.q2,
-                values.q2_dot,
-                force,
-            ):
-                publisher.publish_serialized(data)
+        for publisher, v in outputs:
+            columns = (v.t, v.q1, v.q1_dot, v.q2, v.q2_dot, force)
+            publisher.publish_serialized(wire.samples_bytes(self.guard.run_id, columns))
 
     def _publish_samples_up_to(self, t: float) -> None:
         if self.driver.chain is not None:  # measured: the chain takes the sample at t0 too
-            interval = self.driver.advance(t, with_samples=self.state_pub.wanted)
+            interval = self.driver.advance(t, with_samples=self.samples_pub.wanted)
             if interval.samples is not None and len(interval.samples):
                 self._publish_samples(interval)
             self._publish_events(interval.events)
             return
-        if self.driver.skip_samples_to(t) and self.state_pub.wanted:
-            self.state_pub.publish(topics.encode_state(self._current_sample(t)))
+        if self.driver.skip_samples_to(t) and self.samples_pub.wanted:
+            sample = self._current_sample(t)
+            self.samples_pub.publish_serialized(
+                wire.samples_bytes(self.guard.run_id, [[x] for x in sample])
+            )
 
     def _publish_events(self, events) -> None:
         for event in events:
-            self.events_pub.publish(topics.encode_record(event.type, topics.flatten_fields(event)))
+            self.events_pub.publish_record(event.type, topics.flatten_fields(event))
 
     def _finish(self) -> None:
         self.wall_time_s = time.perf_counter() - self.wall_start

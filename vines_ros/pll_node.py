@@ -11,7 +11,6 @@ from __future__ import annotations
 import sys
 
 from rclpy.clock import Clock, ClockType
-from rclpy.serialization import deserialize_message
 
 from vines_experiment.closed_loop import PLLController
 from vines_experiment.excitation_level import resonance_warnings
@@ -19,6 +18,7 @@ from vines_experiment.regime import SettleWindow, is_backbone_regime
 from vines_msgs_py import topics
 from vines_msgs_py.errors import VinesError
 from vines_msgs_py.state import PlantState
+from vines_ros.bag.cdr_views import ArrayDecoder, JointStateDecoder
 from vines_ros.handshake import StartupGate
 from vines_ros.node_base import VinesNode
 from vines_ros.node_settings import RunSettings
@@ -28,7 +28,6 @@ from vines_ros.qos import qos
 STATUS_RATE = 10.0
 """Diagnostic status messages per second of (sim) time."""
 STATUS_LEVEL = {"cannot_lock": 2}
-PLANT_EVENT_CLASS = topics.PLANT_EVENTS.msg_class()
 
 
 class PLLNode(VinesNode):
@@ -68,6 +67,8 @@ class PLLNode(VinesNode):
             raw=True,
         )
         self._measurement_sub = None
+        self._decode_measurement = JointStateDecoder()  # fast for the run's fixed layouts
+        self._decode_event = ArrayDecoder()
         if self.guard.adopting:  # started by hand: the rig description names the run
             self.create_subscription(
                 topics.DESCRIPTION.msg_class(),
@@ -91,19 +92,21 @@ class PLLNode(VinesNode):
         if is_open:
             self._gate_timer.cancel()
             self.destroy_timer(self._gate_timer)
-            self._measurement_sub = self.create_subscription(
+            self._measurement_sub = self.create_subscription(  # raw: decoded from its bytes
                 topics.MEASUREMENT.msg_class(),
                 topics.MEASUREMENT.name,
                 self._on_measurement,
                 qos(topics.MEASUREMENT),
+                raw=True,
             )
 
     # --- one control step per measurement ---
-    def _on_measurement(self, msg) -> None:
+    def _on_measurement(self, data: bytes) -> None:
         """One control step for each of the run's own measurements; others are counted."""
-        if self.finished or not self.guard.accepts(topics.MEASUREMENT.name, msg):
+        if self.finished or not self.guard.accepts_raw(topics.MEASUREMENT, data):
             return
         try:
+            msg = self._decode_measurement(data)
             sample = topics.decode_state(msg)
             n, _ = topics.snap_to_grid(msg.header.stamp, self.pll.t0, self.pll.Tc)
             state = PlantState(sample.q1, sample.q1_dot, sample.q2, sample.q2_dot)
@@ -111,15 +114,11 @@ class PLLNode(VinesNode):
             self.guard.reject(topics.MEASUREMENT.name, f"a malformed measurement ({exc})")
             return
         command = self.controller.command(n, state)
-        self.command.publish(
-            topics.encode_command(command.t_control, command.segments, command.drive_state)
-        )
+        self.command.publish_command(command.t_control, command.segments, command.drive_state)
         self._publish_new_events()
         status = self.pll.status()
         if self.loop_record.wanted:
-            self.loop_record.publish(
-                topics.encode_record("pll_step", topics.flatten_fields(status))
-            )
+            self.loop_record.publish_record("pll_step", topics.flatten_fields(status))
         if self._steps % self._status_every == 0 or self._events_sent_this_step:
             self._publish_status(status)
         self._steps += 1
@@ -130,7 +129,7 @@ class PLLNode(VinesNode):
         self.settle_window.add_pll_events(new)
         for event in new:
             fields = topics.flatten_fields(event)
-            self.events.publish(topics.encode_record(event.type, fields))
+            self.events.publish_record(event.type, fields)
         self._events_sent = len(self.pll.events)
 
     def _publish_status(self, status) -> None:
@@ -147,26 +146,22 @@ class PLLNode(VinesNode):
         self.status.publish(message)
 
     # --- end of run: answer the plant's end with ours ---
-    def _on_plant_event(self, serialized: bytes) -> None:
-        if self.finished or not self.guard.accepts_raw(topics.PLANT_EVENTS, serialized):
+    def _on_plant_event(self, data: bytes) -> None:
+        """Impacts feed the settle window (the regime); the plant's ``end`` ends the node."""
+        if self.finished or not self.guard.accepts_raw(topics.PLANT_EVENTS, data):
             return
-        kind = topics.raw_record_kind(serialized, self.guard.run_id)
-        if kind == "impact":
-            self._on_impact(serialized)
-            return
-        if kind != topics.END_EVENT:
-            return
-        self._publish_status(self.pll.status())
-        publish_end(self.events, self._outputs, self.pll.t)
-        self.finish()
-
-
-    def _on_impact(self, serialized: bytes) -> None:
         try:
-            fields = topics.decode_record(deserialize_message(serialized, PLANT_EVENT_CLASS)).fields
-            self.settle_window.add_impact(fields["t"], fields["wall"], fields["rel_vel_before"])
+            record = topics.decode_record(self._decode_event(data))
+            if record.kind == "impact":
+                f = record.fields
+                self.settle_window.add_impact(f["t"], f["wall"], f["rel_vel_before"])
         except (ValueError, KeyError, IndexError) as exc:
-            self.guard.reject(topics.PLANT_EVENTS.name, f"a malformed impact record ({exc})")
+            self.guard.reject(topics.PLANT_EVENTS.name, f"a malformed plant record ({exc})")
+            return
+        if record.kind == topics.END_EVENT:
+            self._publish_status(self.pll.status())
+            publish_end(self.events, self._outputs, self.pll.t)
+            self.finish()
 
 
 def main(argv: list[str] | None = None) -> int:

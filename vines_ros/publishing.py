@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from vines_msgs_py import topics
+from vines_msgs_py import topics, wire
 from vines_ros.qos import qos
 
 
@@ -30,9 +30,24 @@ class CountingPublisher:
         self.count += 1
 
     def publish_serialized(self, data: bytes) -> None:
-        """Publish CDR bytes that already carry the run id (e.g. ``state_cdr``)."""
+        """Publish CDR bytes that already carry the run id (``vines_msgs_py.wire``)."""
         self.publisher.publish(data)
         self.count += 1
+
+    # the per-step messages, serialized without message objects (vines_msgs_py.wire)
+    def publish_record(self, kind: str, fields) -> None:
+        self.publish_serialized(wire.record_bytes(self.guard.run_id, kind, fields))
+
+    def publish_command(self, t_control: float, segments, drive_state: str) -> None:
+        self.publish_serialized(
+            wire.command_bytes(self.guard.run_id, t_control, segments, drive_state)
+        )
+
+    def publish_state(self, sample: topics.JointSample) -> None:
+        self.publish_serialized(wire.state_bytes(self.guard.run_id, sample))
+
+    def publish_clock(self, t: float) -> None:
+        self.publish_serialized(wire.clock_bytes(t))
 
     def wait_acked(self, timeout: float) -> bool:
         from rclpy.duration import Duration
@@ -52,5 +67,5 @@ def publish_end(
     counts[events.topic.name] = events.count + 1  # the end event itself
     rejected = events.guard.rejected_fields()
     fields = {"t": t, **(extra or {}), **topics.end_fields(counts), **rejected}
-    events.publish(topics.encode_record(topics.END_EVENT, fields))
+    events.publish_record(topics.END_EVENT, fields)
     return all(pub.wait_acked(ack_timeout) for pub in publishers)

@@ -5,11 +5,11 @@ rosbag2_bagfile_information:
     nanoseconds: 31270000000
   starting_time:
     nanoseconds_since_epoch: 0
-  message_count: 28710
+  message_count: 16202
   topics_with_message_count:
   - topic_metadata:
-      name: /vines/plant/state
-      type: sensor_msgs/msg/JointState
+      name: /vines/plant/samples
+      type: std_msgs/msg/Float64MultiArray
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -27,11 +27,11 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 15636
+      type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
+    message_count: 3128
   - topic_metadata:
-      name: /vines/plant/ground_truth
-      type: sensor_msgs/msg/JointState
+      name: /vines/plant/true_samples
+      type: std_msgs/msg/Float64MultiArray
       serialization_format: cdr
       offered_qos_profiles:
       - history: keep_last
@@ -49,7 +49,7 @@ rosbag2_bagfile_information:
           sec: 0
           nsec: 0
         avoid_ros_namespace_conventions: false
-      type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+      type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
     message_count: 0
   - topic_metadata:
       name: /vines/plant/measurement
@@ -215,7 +215,7 @@ rosbag2_bagfile_information:
       nanoseconds_since_epoch: 0
     duration:
       nanoseconds: 31270000000
-    message_count: 28710
+    message_count: 16202
   custom_data:
     vines.log_time_clock: sim
   ros_distro: jazzy

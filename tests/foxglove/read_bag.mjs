@@ -5,9 +5,12 @@
 //
 //   npm ci --prefix tests/foxglove && node tests/foxglove/read_bag.mjs BAG_0.mcap
 //
-// Prints one JSON object: the profile, messages per topic, and every state sample as
-// [sec, nanosec, log time, position[0], velocity[0]] (tests/test_bag_foxglove.py compares
-// them with what Python reads). Exit code 1 and the error on stderr if anything fails.
+// Prints one JSON object: the profile, messages per topic, each /vines/plant/samples message
+// as [log time, run label, k] and every sample in them as [t, q1, q1_dot, q2, q2_dot,
+// base_force] (a k x 6 Float64MultiArray: dims run, "sample" and the six columns, read
+// through its strides; tests/test_bag_foxglove.py compares them with what Python reads).
+// Exit code 1 and the error on stderr if anything fails, a samples message off that layout
+// included.
 import { open } from "node:fs/promises";
 import { readFileSync } from "node:fs";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
@@ -32,6 +35,36 @@ class FileReadable {
   }
 }
 
+const COLUMNS = "t,q1,q1_dot,q2,q2_dot,base_force";
+
+// Appends the k samples of a decoded samples message to `rows`; returns k.
+function readSamples(decoded, rows) {
+  const dims = decoded.layout.dim;
+  const data = decoded.data;
+  const fail = (what) => {
+    throw new Error(`a /vines/plant/samples message ${what}`);
+  };
+  if (dims.length !== 3 || !dims[0].label.startsWith("run=") || dims[0].size !== 1) {
+    fail("has no run dimension of size 1");
+  }
+  if (dims[1].label !== "sample" || dims[2].label !== COLUMNS || dims[2].size !== 6) {
+    fail(`is not k x 6 (${COLUMNS})`);
+  }
+  const k = dims[1].size;
+  const offset = decoded.layout.data_offset;
+  if (k < 1 || dims[1].stride !== 6 * k || dims[2].stride !== 6 || data.length !== offset + 6 * k) {
+    fail(`holds ${data.length} values for ${k} samples`);
+  }
+  for (let i = 0; i < k; i += 1) {
+    const row = [];
+    for (let j = 0; j < 6; j += 1) {
+      row.push(data[offset + i * dims[2].stride + j]);
+    }
+    rows.push(row);
+  }
+  return k;
+}
+
 async function main(path) {
   const handle = await open(path, "r");
   const { size } = await handle.stat();
@@ -49,14 +82,15 @@ async function main(path) {
     decoders.set(id, new MessageReader(definition));
   }
   const counts = {};
-  const states = [];
+  const sampleMessages = [];
+  const samples = [];
   for await (const message of reader.readMessages({ validateCrcs: true })) {
     const channel = reader.channelsById.get(message.channelId);
     const decoded = decoders.get(message.channelId).readMessage(message.data);
     counts[channel.topic] = (counts[channel.topic] ?? 0) + 1;
-    if (channel.topic === "/vines/plant/state") {
-      const stamp = decoded.header.stamp;
-      states.push([stamp.sec, stamp.nanosec, Number(message.logTime), decoded.position[0], decoded.velocity[0]]);
+    if (channel.topic === "/vines/plant/samples") {
+      const k = readSamples(decoded, samples);
+      sampleMessages.push([Number(message.logTime), decoded.layout.dim[0].label, k]);
     }
   }
   await handle.close();
@@ -71,7 +105,8 @@ async function main(path) {
     throw new Error("the stream reader did not reach the end of the file");
   }
   const rosbag2 = reader.metadataIndexes.some((index) => index.name === "rosbag2");
-  console.log(JSON.stringify({ profile: reader.header.profile, rosbag2, counts, records, states }));
+  const out = { profile: reader.header.profile, rosbag2, counts, records, sampleMessages, samples };
+  console.log(JSON.stringify(out));
 }
 
 main(process.argv[2]).catch((error) => {

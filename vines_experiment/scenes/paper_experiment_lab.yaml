@@ -1,8 +1,8 @@
 # The paper's experiment (paper_experiment.yaml: Table 1, G = 1.1 from the Fig. 9 state, PLL,
 # release at a zero crossing of e, free decay) measured through a laboratory measurement
 # chain: laser displacement sensors with um noise and resolution and 0.5 ms latency
-# (sensors preset lab, docs/sensors.md). The samples (samples.csv, /vines/plant/state) are
-# the measured values; the exact state is in ground_truth.csv and /vines/plant/ground_truth.
+# (sensors preset lab, docs/sensors.md). The samples (samples.csv, /vines/plant/samples) are
+# the measured values; the exact state is in ground_truth.csv and /vines/plant/true_samples.
 # The PLL compensates the chain's delay and sizes its thresholds from the noise (docs/pll.md).
 # The base is driven through an electrodynamic shaker class (actuator preset lab,
 # docs/actuator.md); `--set actuator.preset=ideal` keeps the chain and drops the shaker.

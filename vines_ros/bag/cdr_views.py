@@ -8,10 +8,8 @@ meaning of the fields stays in topics.py and the byte layout in :mod:`vines_msgs
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Any, NamedTuple
-
-import numpy as np
 
 from vines_msgs_py.cdr import ENCAPSULATION_SIZE, CdrReader
 
@@ -61,8 +59,8 @@ def decode_joint_state(data: bytes, cdr: CdrReader | None = None) -> JointStateV
     return JointStateView(header, names, cdr.float64s(), cdr.float64s(), cdr.float64s())
 
 
-def decode_float64_multi_array(data: bytes) -> Float64MultiArrayView:
-    cdr = CdrReader(data)
+def decode_float64_multi_array(data: bytes, cdr: CdrReader | None = None) -> Float64MultiArrayView:
+    cdr = cdr or CdrReader(data)
     dims = [DimensionView(cdr.string(), cdr.uint32(), cdr.uint32()) for _ in range(cdr.count(12))]
     return Float64MultiArrayView(LayoutView(dims, cdr.uint32()), cdr.float64s())
 
@@ -135,6 +133,35 @@ class JointStateDecoder:
         return msg
 
 
+class ArrayDecoder:
+    """Float64MultiArray CDR bytes -> :class:`Float64MultiArrayView`, fast for repeated layouts.
+
+    A run's records of one kind, and its commands with one segment count, differ only in
+    their doubles. Once a message was read field by field, a message of the same length
+    whose bytes before the doubles are identical (dimensions, data offset, count and
+    padding) has its doubles read at the same offset. At most :attr:`LAYOUTS_KEPT` layouts
+    are kept (a publisher of ever new layouts only costs the full parse)."""
+
+    LAYOUTS_KEPT = 64
+
+    def __init__(self) -> None:
+        self._layouts: dict[int, tuple[bytes, LayoutView, struct.Struct]] = {}
+
+    def __call__(self, data: bytes) -> Float64MultiArrayView:
+        known = self._layouts.get(len(data))
+        if known is not None and data.startswith(known[0]):
+            head, layout, values = known
+            return Float64MultiArrayView(layout, values.unpack_from(data, len(head)))
+        cdr = CdrReader(data)
+        view = decode_float64_multi_array(data, cdr)
+        room = known is not None or len(self._layouts) < self.LAYOUTS_KEPT
+        if cdr.order == "<" and cdr.pos == len(data) and room:  # the doubles end the bytes
+            n = len(view.data)
+            head = data[: len(data) - 8 * n]
+            self._layouts[len(data)] = (head, view.layout, struct.Struct(f"<{n}d"))
+        return view
+
+
 CDR_VIEWS: dict[str, Callable[[bytes], Any]] = {
     "sensor_msgs/msg/JointState": decode_joint_state,
     "std_msgs/msg/Float64MultiArray": decode_float64_multi_array,
@@ -144,64 +171,10 @@ CDR_VIEWS: dict[str, Callable[[bytes], Any]] = {
 
 
 def cdr_decoders() -> dict[str, Callable[[bytes], Any]]:
-    """:data:`CDR_VIEWS` for reading a whole bag: JointState by a fresh
-    :class:`JointStateDecoder` (it keeps the layout of the samples it has seen)."""
-    return {**CDR_VIEWS, "sensor_msgs/msg/JointState": JointStateDecoder()}
-
-
-def decode_states(messages: Sequence[bytes], decoder: Any) -> np.ndarray | None:
-    """State samples of JointState CDR bytes decoded together: an (n, 6) array in
-    ``topics.JointSample`` order (t, q1, q1', q2, q2', base force), or None unless every
-    message has the layout :class:`JointStateDecoder` ``decoder`` learned from the first one
-    (same length, byte order, sequence lengths and strings; little endian; at least two
-    positions and velocities and one effort): then decode them one by one.
-
-    The same values as ``topics.decode_state`` of each message: the stamp as
-    ``sec + nanosec * 1e-9`` in float64, the doubles as stored."""
-    if not messages or not isinstance(decoder, JointStateDecoder):
-        return None
-    first = messages[0]
-    if decoder._template != first:
-        decoder(first)
-    size = len(first)
-    arrays = decoder._arrays
-    if (
-        first[:2] != b"\x00\x01"
-        or len(arrays) != 3
-        or min(layout.size for _, layout in arrays[:2]) < 16
-        or arrays[2][1].size < 8
-        or any(len(m) != size for m in messages)
-    ):
-        return None
-    data = b"".join(messages)
-    raw = np.frombuffer(data, dtype=np.uint8).reshape(len(messages), size)
-    template = np.frombuffer(first, dtype=np.uint8)
-    if not (raw[:, :2] == template[:2]).all():
-        return None
-    for a, b in decoder._spans:
-        if not (raw[:, a:b] == template[a:b]).all():
-            return None
-    (position, _), (velocity, _), (effort, _) = arrays
-    fields = {
-        "sec": ("<i4", ENCAPSULATION_SIZE),
-        "nanosec": ("<u4", ENCAPSULATION_SIZE + 4),
-        "q1": ("<f8", position),
-        "q1_dot": ("<f8", velocity),
-        "q2": ("<f8", position + 8),
-        "q2_dot": ("<f8", velocity + 8),
-        "base_force": ("<f8", effort),
+    """:data:`CDR_VIEWS` for reading a whole bag: JointState and Float64MultiArray by a fresh
+    :class:`JointStateDecoder` and :class:`ArrayDecoder` (they keep the layouts seen)."""
+    return {
+        **CDR_VIEWS,
+        "sensor_msgs/msg/JointState": JointStateDecoder(),
+        "std_msgs/msg/Float64MultiArray": ArrayDecoder(),
     }
-    dtype = np.dtype(
-        {
-            "names": list(fields),
-            "formats": [f[0] for f in fields.values()],
-            "offsets": [f[1] for f in fields.values()],
-            "itemsize": size,
-        }
-    )
-    records = np.frombuffer(data, dtype=dtype)
-    values = np.empty((len(messages), 6))
-    values[:, 0] = records["sec"] + records["nanosec"] * 1e-9
-    for column, name in enumerate(("q1", "q1_dot", "q2", "q2_dot", "base_force"), start=1):
-        values[:, column] = records[name]
-    return values

@@ -16,7 +16,7 @@ import numpy as np
 from vines_msgs_py import topics
 from vines_msgs_py.excitation import ExcitationSegment, segment_from_fields
 from vines_msgs_py.params import RigParameters
-from vines_ros.bag.cdr_views import cdr_decoders, decode_states
+from vines_ros.bag.cdr_views import cdr_decoders
 from vines_ros.bag.errors import BagError, NotAVinesRunError
 from vines_ros.bag.mcap_records import McapChannel
 from vines_ros.bag.reading import scan_bag
@@ -25,12 +25,13 @@ from vines_ros.bag.scan import seconds_text
 if TYPE_CHECKING:
     from vines_decay_analyzer.extraction import DecayData
 
-STAMP_RESOLUTION = 1e-9
-"""Header stamps carry integer nanoseconds [s]."""
+SAME_INSTANT = 1e-9
+"""Times closer than this [s] are one instant: a sample time and a control instant come from
+different float64 expressions (t0 + k / rate, t0 + n Tc) and may differ in the last bit."""
 GRID_TOLERANCE = 1.5e-9
-"""How far [s] a sample stamp may lie from its grid time t0 + k / sample_rate: the 0.5 ns of
-rounding to a stamp, plus float64 rounding."""
-SAMPLE_FIELDS = topics.JointSample._fields
+"""How far [s] a sample time may lie from its grid time t0 + k / sample_rate (float64
+rounding of the two expressions; the plant writes the grid times themselves)."""
+SAMPLE_FIELDS = topics.SAMPLE_COLUMNS
 INCOMPLETE_WARNING = (
     "the recording stops before the run's end (no end record of the plant): the recorder "
     "was stopped early or the bag was salvaged, so the decay may be cut short"
@@ -53,8 +54,8 @@ class RunAssembler:
 
     def __init__(self) -> None:
         self.description: dict[str, Any] | None = None
-        self._samples: list[topics.JointSample] = []  # decoded one by one, after _blocks
-        self._blocks: list[np.ndarray] = []  # (n, 6) arrays in SAMPLE_FIELDS order
+        self._blocks: list[np.ndarray] = []  # (k, 6) arrays in SAMPLE_FIELDS order
+        self._true_blocks: list[np.ndarray] = []  # the same of the ground truth
         self.impacts: list[dict[str, float]] = []
         self.segments: list[ExcitationSegment] = []
         self.plant_events = 0
@@ -75,8 +76,10 @@ class RunAssembler:
             if not isinstance(description, dict):
                 raise ValueError("the description is not a JSON object")
             self.description = description
-        elif topic == topics.STATE.name:
-            self._samples.append(topics.decode_state(msg))
+        elif topic == topics.SAMPLES.name:
+            self._blocks.append(np.array(topics.decode_samples(msg), dtype=float))
+        elif topic == topics.TRUE_SAMPLES.name:
+            self._true_blocks.append(np.array(topics.decode_samples(msg), dtype=float))
         elif topic == topics.PLANT_EVENTS.name:
             self.plant_events += 1
             record = topics.decode_record(msg)
@@ -93,24 +96,16 @@ class RunAssembler:
                 # a shaker's base segment carries its transient too (docs/actuator.md)
                 self.segments.append(segment_from_fields(fields))
 
-    def add_sample_values(self, values: np.ndarray) -> None:
-        """State samples decoded in bulk: an (n, 6) array in ``JointSample`` field order,
-        after the samples added so far."""
-        self._flush_samples()
-        self._blocks.append(np.asarray(values, dtype=float).reshape(-1, len(SAMPLE_FIELDS)))
-
-    def _flush_samples(self) -> None:
-        if self._samples:
-            self._blocks.append(np.array(self._samples, dtype=float))
-            self._samples = []
+    @staticmethod
+    def _joined(blocks: list[np.ndarray]) -> np.ndarray:
+        if len(blocks) != 1:
+            empty = np.empty((0, len(SAMPLE_FIELDS)))
+            blocks[:] = [np.concatenate(blocks) if blocks else empty]
+        return blocks[0]
 
     def sample_values(self) -> np.ndarray:
-        """Every state sample in arrival order, an (n, 6) array in ``JointSample`` order."""
-        self._flush_samples()
-        if len(self._blocks) != 1:
-            empty = np.empty((0, len(SAMPLE_FIELDS)))
-            self._blocks = [np.concatenate(self._blocks) if self._blocks else empty]
-        return self._blocks[0]
+        """Every sample in arrival order, an (n, 6) array in ``SAMPLE_COLUMNS`` order."""
+        return self._joined(self._blocks)
 
     @property
     def samples(self) -> list[topics.JointSample]:
@@ -166,8 +161,8 @@ class RunAssembler:
         segments = self._segments()
         starts = np.array([seg.t_start for seg in segments])
         # A sample at a control instant t_n is taken before the segment from t_n applies
-        # (docs/architecture.md); stamps are rounded to 1 ns.
-        which = np.searchsorted(starts, np.asarray(t) - STAMP_RESOLUTION, side="right") - 1
+        # (docs/architecture.md), whatever the last bit of either time.
+        which = np.searchsorted(starts, np.asarray(t) - SAME_INSTANT, side="right") - 1
         return np.array(
             [segments[i].value(ti) if i >= 0 else 0.0 for i, ti in zip(which, t, strict=True)]
         )
@@ -175,7 +170,7 @@ class RunAssembler:
     def check_samples(self, values: np.ndarray) -> None:
         """:class:`BagError` naming the first sample (in arrival order) that is not finite,
         does not follow its predecessor in time, or lies off the scene's sample grid."""
-        where = topics.STATE.name
+        where = topics.SAMPLES.name
         t = values[:, 0]
         finite = np.isfinite(values)
         if not finite.all():
@@ -219,7 +214,7 @@ class RunAssembler:
         values = self.sample_values()
         if len(values) < 3:
             raise NotAVinesRunError(
-                f"only {len(values)} state samples (/vines/plant/state): nothing to analyse"
+                f"only {len(values)} samples ({topics.SAMPLES.name}): nothing to analyse"
             )
         self.check_samples(values)
         t = values[:, 0]
@@ -245,6 +240,23 @@ class RunAssembler:
             noise=self.sensor_noise(),
         )
 
+    def ground_truth_data(self) -> DecayData | None:
+        """:meth:`decay_data` with the recorded exact state (``/vines/plant/true_samples``,
+        docs/sensors.md) in place of the measured one; None if the bag has none."""
+        from dataclasses import replace
+
+        if not self._true_blocks:
+            return None
+        data = self.decay_data()
+        truth = self._joined(self._true_blocks)
+        if truth.shape[0] != data.t.size or not np.array_equal(truth[:, 0], data.t):
+            raise BagError(
+                f"{topics.TRUE_SAMPLES.name}: {truth.shape[0]} samples whose times are not "
+                f"those of the {data.t.size} samples (one per sample, same times)"
+            )
+        q1, q1_dot, q2, q2_dot = (truth[:, k] for k in range(1, 5))
+        return replace(data, q1=q1, q1_dot=q1_dot, q2=q2, q2_dot=q2_dot, noise=None)
+
     def sensor_noise(self) -> dict[str, float] | None:
         """White-noise RMS per measured channel (SI) of the description's ``sensors`` (a
         quantization step Δ counts as noise of RMS Δ/√12); None for an exact chain."""
@@ -258,7 +270,12 @@ class RunAssembler:
         return noise if any(noise.values()) else None
 
 
-ANALYSED = {t.name: t for t in (topics.DESCRIPTION, topics.STATE, topics.PLANT_EVENTS)}
+ANALYSED = {
+    t.name: t
+    for t in (topics.DESCRIPTION, topics.SAMPLES, topics.TRUE_SAMPLES, topics.PLANT_EVENTS)
+}
+FORMER_STATE_TOPIC = "/vines/plant/state"
+"""Per-sample JointStates, the samples' layout before batched samples (2026-12-17)."""
 ANALYSED_TOPICS = tuple(ANALYSED)
 
 
@@ -282,10 +299,13 @@ def read_run(path: str | Path) -> RunAssembler:
     run = RunAssembler()
     checked: set[int] = set()
     decoders = cdr_decoders()
-    states: list[bytes] = []  # decoded together once the bag is read (decode_states)
-    state_times: list[int] = []
 
-    def decode(channel: McapChannel, log_time: int, data: bytes) -> None:
+    def add(channel: McapChannel, log_time: int, data: bytes) -> None:
+        if channel.topic not in ANALYSED:
+            return
+        if channel.id not in checked:
+            _check_channel(channel, path)
+            checked.add(channel.id)
         try:
             try:
                 msg = decoders[channel.msgtype](data)
@@ -295,36 +315,16 @@ def read_run(path: str | Path) -> RunAssembler:
         except BagError as exc:
             raise BagError(f"bag {path}: {exc} (log time {seconds_text(log_time)} s)") from None
 
-    def add(channel: McapChannel, log_time: int, data: bytes) -> None:
-        if channel.topic not in ANALYSED:
-            return
-        if channel.id not in checked:
-            _check_channel(channel, path)
-            checked.add(channel.id)
-        if channel.topic == topics.STATE.name:
-            states.append(data)
-            state_times.append(log_time)
-        else:
-            decode(channel, log_time, data)
-
     _, scans = scan_bag(path, add)
-    if states:
-        # The first sample is decoded field by field and checked; the rest in bulk if they
-        # share its layout, else one by one as before (naming the first that fails).
-        state_channel = next(
-            c for scan in scans for c in scan.channels.values() if c.topic == topics.STATE.name
-        )
-        decode(state_channel, state_times[0], states[0])
-        values = decode_states(states, decoders[topics.STATE.type_name])
-        if values is not None:
-            run.add_sample_values(values[1:])
-        else:
-            for log_time, data in zip(state_times[1:], states[1:], strict=True):
-                decode(state_channel, log_time, data)
     channels = [c for scan in scans for c in scan.channels.values()]
     for channel in channels:
         if channel.topic in ANALYSED:
             _check_channel(channel, path)
+    if any(c.topic == FORMER_STATE_TOPIC for c in channels) and not run.sample_values().size:
+        raise NotAVinesRunError(
+            f"bag {path} holds its samples on {FORMER_STATE_TOPIC} (one JointState per "
+            f"sample), the layout before {topics.SAMPLES.name}: record the run again"
+        )
     if not any(c.topic in ANALYSED for c in channels):
         found = sorted({c.topic for c in channels}) or ["none"]
         raise NotAVinesRunError(

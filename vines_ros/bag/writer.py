@@ -33,6 +33,7 @@ from vines_ros.bag.layout import (
     TYPE_HASH_KEY,
     jazzy_typestore,
 )
+from vines_ros.bag.msgdefs import DEFINITIONS
 from vines_ros.signals import UNINTERRUPTED
 
 if TYPE_CHECKING:
@@ -262,17 +263,21 @@ class BagWriter:
         key = (topic, msgtype)
         if key in self._topics:
             return self._topics[key]
-        store = self._store()
-        known = msgtype in store.fielddefs
-        if msgdef is None and not known:
-            raise BagError(f"message type {msgtype!r} of {topic} has no known definition")
-        if type_hash is None:
-            type_hash = store.hash_rihs01(msgtype) if known else ""
+        if msgtype in DEFINITIONS and msgdef is None:  # the vines types: no type store
+            msgdef, known_hash = DEFINITIONS[msgtype]
+            type_hash = known_hash if type_hash is None else type_hash
+        elif msgdef is None or type_hash is None:
+            store = self._store()
+            known = msgtype in store.fielddefs
+            if msgdef is None and not known:
+                raise BagError(f"message type {msgtype!r} of {topic} has no known definition")
+            if type_hash is None:
+                type_hash = store.hash_rihs01(msgtype) if known else ""
+            if msgdef is None:
+                msgdef = store.generate_msgdef(msgtype, ros_version=2)[0]
         with UNINTERRUPTED:
             schema_id = self._schemas.get(msgtype)
             if schema_id is None:
-                if msgdef is None:
-                    msgdef = store.generate_msgdef(msgtype, ros_version=2)[0]
                 encoding = "ros2idl" if msgdef.startswith("=" * 80 + "\nIDL: ") else "ros2msg"
                 schema_id = self._guarded(
                     self._mcap.register_schema, msgtype, encoding, msgdef.encode()

@@ -137,6 +137,7 @@ def make_monitor(
     (empty: the run named by the first rig description received)."""
     from rclpy.node import Node
 
+    from vines_ros.bag.cdr_views import ArrayDecoder
     from vines_ros.run_guard import RunGuard
 
     node = Node("vines_run_monitor", context=context)
@@ -153,9 +154,15 @@ def make_monitor(
             return None
 
     def collector(topic: topics.Topic, role: str, events: list[topics.Record]):
-        def on_event(msg) -> None:
-            record = decoded(topic, msg, topics.decode_record)
-            if record is None:
+        decode_array = ArrayDecoder()  # fast for the run's fixed layouts
+
+        def on_event(data: bytes) -> None:  # raw: decoded from its bytes
+            if not guard.accepts_raw(topic, data):
+                return
+            try:
+                record = topics.decode_record(decode_array(data))
+            except (ValueError, KeyError, IndexError) as exc:
+                guard.reject(topic.name, f"a malformed message ({exc})")
                 return
             if record.kind == topics.END_EVENT:
                 result.ends[role] = record
@@ -205,7 +212,8 @@ def make_monitor(
     if watch_backbone:  # the analyzer runs in its own process: its result comes by topic
         subscriptions.append((topics.BACKBONE, on_backbone))
     for topic, callback in subscriptions:
-        node.create_subscription(topic.msg_class(), topic.name, callback, qos(topic))
+        raw = topic in (topics.PLANT_EVENTS, topics.PLL_EVENTS)
+        node.create_subscription(topic.msg_class(), topic.name, callback, qos(topic), raw=raw)
     return node
 
 

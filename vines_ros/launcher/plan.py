@@ -67,7 +67,7 @@ class RunPlan:
             counts = {
                 topics.MEASUREMENT.name: pll + rec,
                 topics.PLANT_EVENTS.name: 1 + pll + rec,
-                topics.STATE.name: rec,
+                topics.SAMPLES.name: rec,
                 topics.CLOCK.name: (pll + rec) * self.sim_time + rec,
                 topics.DESCRIPTION.name: rec,
             }
