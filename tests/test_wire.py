@@ -113,5 +113,5 @@ def test_decode_samples_refuses_a_layout_that_contradicts_its_data():
     for dim, field, value in ((2, "size", 5), (2, "stride", 5), (1, "stride", 3), (0, "stride", 7)):
         msg = topics.tag_run(topics.encode_samples([[0.0] * 6]), "r")
         setattr(msg.layout.dim[dim], field, value)
-        with pytest.raises(ValueError, match="not k x 6|not a samples message"):
+        with pytest.raises(ValueError, match=r"not k x 6|not a samples message"):
             topics.decode_samples(msg)
