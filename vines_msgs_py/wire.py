@@ -1,16 +1,16 @@
 """The per-step vines messages serialized straight to CDR bytes, without message objects.
 
-Samples (a control interval's k x 6 block, :func:`samples_bytes`) are written from numpy
-columns in one call.
+Building a message object in Python and letting rclpy serialize it costs 17-21 µs; the bytes
+of a record, a command or a measurement cost 1.4-2.8 µs here, a control interval's 10
+samples (one k x 6 block from numpy columns, :func:`samples_bytes`) 6 µs
+(``benchmarks/wire_costs.py``; docs/benchmarks.md, "Recorded run and replay").
 
-Building a message object in Python and letting rclpy serialize it costs 40-70 µs; the bytes
-of a record, a command, a measurement or a clock cost a few µs here (docs/benchmarks.md,
-"Recorded run and replay"). The layouts are those of :mod:`vines_msgs_py.topics`
-(``encode_record``, ``encode_command``, ``encode_state``, ``encode_clock``): a subscriber
+The layouts are those of :mod:`vines_msgs_py.topics` (``encode_record``,
+``encode_command``, ``encode_state``, ``encode_samples``, ``encode_clock``): a subscriber
 deserializes these bytes to exactly the message the ``encode_*`` function builds
-(tests/test_wire.py checks it against rclpy's deserializer). The structure of a message
-(labels, counts, padding) depends only on its run id, kind and field names, so it is
-written once by :class:`vines_msgs_py.cdr.CdrWriter` and cached; only the numbers are
+(tests/test_wire.py checks it against rclpy's and rosbags' deserializers). The structure of
+a message (labels, counts, padding) depends only on its run id, kind and field names, so it
+is written once by :class:`vines_msgs_py.cdr.CdrWriter` and cached; only the numbers are
 packed per message.
 """
 
