@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from vines_msgs_py.checks import bounded_number, whole_number
@@ -63,7 +64,10 @@ class EndOfScene:
             (e.t for e in reversed(events) if e.type == "impact"), self.last_impact
         )
 
-    def reason(self, t_n: float, drive_state: str, release_time: float, state: PlantState) -> str:
+    def reason(
+        self, t_n: float, drive_state: str, release_time: float, state: Callable[[], PlantState]
+    ) -> str:
+        """``state()`` is the plant's state at t_n, asked for only by the inactivity test."""
         if drive_state == "cannot_lock" and t_n >= release_time:
             return "cannot_lock"
         if drive_state == "released":
@@ -73,10 +77,11 @@ class EndOfScene:
                 return "inactive"
         return "duration" if t_n >= self.t_limit else ""
 
-    def _inactive(self, t_n: float, state: PlantState) -> bool:
+    def _inactive(self, t_n: float, state_at_t_n: Callable[[], PlantState]) -> bool:
         period = 2.0 * math.pi / self.rig.omega0
         if t_n - self.last_impact < self.settings.inactive_periods * period:
             return False
+        state = state_at_t_n()
         v, _, v_prime, _ = self.rig.to_normalized_state(
             state.q1, state.q1_dot, state.q2, state.q2_dot
         )

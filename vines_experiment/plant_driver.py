@@ -176,7 +176,7 @@ class PlantDriver:
     def end_reason(self, t_n: float) -> str:
         """Why the scene ends at ``t_n`` ("" while it goes on); kept in ``stop_reason``."""
         self.stop_reason = self.end_rule.reason(
-            t_n, self.drive_state, self.release_time, self.plant.state
+            t_n, self.drive_state, self.release_time, lambda: self.plant.state
         )
         return self.stop_reason
 
