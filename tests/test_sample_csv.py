@@ -83,9 +83,22 @@ def test_abort_stops_the_child(tmp_path):
     assert writer._process.exitcode is not None  # reaped, not left running
 
 
-def test_the_fork_is_used_only_where_it_is_safe_and_pays(monkeypatch):
+def _single_threaded(monkeypatch) -> None:
+    """Threads another test left running would keep the writer in process: pretend none."""
+    monkeypatch.setattr(sample_csv.threading, "active_count", lambda: 1)
+
+
+def test_the_fork_is_used_only_where_it_is_safe_and_pays(tmp_path, monkeypatch):
+    _single_threaded(monkeypatch)
     stream = io.StringIO()
     assert isinstance(sample_csv.sample_csv(stream, TABLE1, 100), InlineSampleCsv)
+    with open(tmp_path / "s.csv", "w", encoding="utf-8") as file:
+        forked = sample_csv.sample_csv(file, TABLE1, 10**6)
+        assert isinstance(forked, ForkedSampleCsv) == ((os.cpu_count() or 1) > 1)
+        forked.abort()
+    monkeypatch.setattr(sample_csv.threading, "active_count", lambda: 2)
+    assert isinstance(sample_csv.sample_csv(stream, TABLE1, 10**6), InlineSampleCsv)
+    monkeypatch.setattr(sample_csv.threading, "active_count", lambda: 1)
     monkeypatch.setattr(multiprocessing.current_process(), "_config", {"daemon": True})
     assert isinstance(sample_csv.sample_csv(stream, TABLE1, 10**6), InlineSampleCsv)
 
@@ -98,6 +111,9 @@ def test_a_failed_forked_run_leaves_no_files(tmp_path, monkeypatch):
         raise ValueError("cannot format")
 
     monkeypatch.setattr(sample_csv, "sample_lines", broken)
+    _single_threaded(monkeypatch)
+    if (os.cpu_count() or 1) < 2:
+        pytest.skip("one CPU: samples are formatted in process")
     scene = load_scene("paper_experiment")
     assert headless.scene_sample_count(scene) >= sample_csv.FORK_MIN_SAMPLES
     out = tmp_path / "run"

@@ -46,6 +46,7 @@ from vines_experiment.sample_csv import (
     FLOAT_FORMAT,
     SAMPLE_BLOCK,
     SAMPLE_COLUMNS,
+    SampleFile,
     sample_csv,
     sample_lines,
 )
@@ -249,6 +250,7 @@ class RunFiles:
         except OSError as exc:
             raise SimulateError(f"cannot write into {str(self.out_dir)!r}: {exc}") from None
         self.streams = {}
+        self.on_discard = []  # committed: nothing left to stop
 
     def discard(self) -> None:
         """Close and remove the temporary files (nothing once committed)."""
@@ -276,13 +278,8 @@ class RunWriter:
         self.rig = rig
         self.impacts_csv = files.streams["impacts.csv"]
         self.events_csv = files.streams["events.csv"]
-        self.sample_files = []  # samples.csv, and ground_truth.csv with a measurement chain
-        for name in ("samples.csv", GROUND_TRUTH_FILE):
-            if name in files.streams:
-                files.streams[name].write(_header(SAMPLE_COLUMNS))
-                self.sample_files.append(sample_csv(files.streams[name], rig, expected_samples))
-                files.on_discard.append(self.sample_files[-1].abort)
-        self.has_truth = len(self.sample_files) == 2
+        self.samples_out = self._sample_file(files, "samples.csv", expected_samples)
+        self.truth_out = self._sample_file(files, GROUND_TRUTH_FILE, expected_samples)
         self._truth: list[Samples] = []
         self.impacts_csv.write(_header(IMPACT_COLUMNS))
         self.events_csv.write(_header(EVENT_COLUMNS))
@@ -292,6 +289,15 @@ class RunWriter:
         self._buffered_count = 0
         self._pending: list[PLLEvent] = []  # PLL events not yet written, in time order
 
+    def _sample_file(self, files: RunFiles, name: str, expected: int) -> SampleFile | None:
+        """The writer of samples file ``name`` (None if the run has no such file)."""
+        if name not in files.streams:
+            return None
+        files.streams[name].write(_header(SAMPLE_COLUMNS))
+        writer = sample_csv(files.streams[name], self.rig, expected)
+        files.on_discard.append(writer.abort)
+        return writer
+
     def add_samples(self, samples: Samples, ground_truth: Samples | None = None) -> None:
         """Samples in time order (buffered up to SAMPLE_BLOCK of them); with a measurement
         chain the measured ones and the exact ``ground_truth`` at the same times."""
@@ -299,7 +305,7 @@ class RunWriter:
         if count == 0:
             return
         self.sample_count += count
-        if self.has_truth and ground_truth is not None:
+        if self.truth_out is not None and ground_truth is not None:
             self._truth.append(ground_truth)
         self._buffered.append(samples)
         self._buffered_count += count
@@ -307,8 +313,8 @@ class RunWriter:
             self._flush_samples()
 
     def _flush_samples(self) -> None:
-        for writer, parts in zip(self.sample_files, (self._buffered, self._truth), strict=False):
-            if parts:
+        for writer, parts in ((self.samples_out, self._buffered), (self.truth_out, self._truth)):
+            if writer is not None and parts:
                 writer.write(parts[0] if len(parts) == 1 else Samples.concatenate(parts))
         self._buffered, self._buffered_count, self._truth = [], 0, []
 
@@ -334,8 +340,9 @@ class RunWriter:
         for e in self._pending:
             self.events_csv.write(event_line(e))
         self._pending = []
-        for writer in self.sample_files:
-            writer.close()
+        for writer in (self.samples_out, self.truth_out):
+            if writer is not None:
+                writer.close()
 
 
 class PLLRunWriter(RunWriter):

@@ -162,9 +162,11 @@ def _format_in_child(conn, parent_conn, stream: TextIO, rig: RigParameters) -> N
         os._exit(code)  # no atexit handlers or buffers inherited from the parent
 
 
-def sample_csv(
-    stream: TextIO, rig: RigParameters, expected_rows: int
-) -> InlineSampleCsv | ForkedSampleCsv:
+SampleFile = InlineSampleCsv | ForkedSampleCsv
+"""A samples file's writer: ``write(samples)``, ``close()``, ``abort()``."""
+
+
+def sample_csv(stream: TextIO, rig: RigParameters, expected_rows: int) -> SampleFile:
     """The writer of a samples file of about ``expected_rows`` rows: forked where that is
     safe and pays (see the module docstring), else in this process."""
     forkable = (

@@ -51,13 +51,13 @@ def _array_head(dims: Sequence[tuple[str, int, int]], data_offset: int, count: i
         writer.uint32(size)
         writer.uint32(stride)
     writer.uint32(data_offset)
-    writer.float64s((0.0,) * count, names=["first"] + [""] * (count - 1) if count else ())
-    start = writer.offsets.get("first", len(writer.data))
-    return bytes(writer.data[:start])
+    writer.float64s((0.0,) * count)
+    return bytes(writer.data[: len(writer.data) - 8 * count])  # the doubles end the message
 
 
 @functools.lru_cache(maxsize=256)
 def _record_head(run_id: str, kind: str, names: tuple[str, ...]) -> tuple[bytes, struct.Struct]:
+    check_record_names(kind, names)  # once per layout (an error is not cached)
     n = len(names)
     dims = ((RUN_LABEL_PREFIX + run_id, 1, n), (kind, 1, n), (",".join(names), n, 1))
     return _array_head(dims, 0, n), struct.Struct(f"<{n}d")
@@ -66,7 +66,6 @@ def _record_head(run_id: str, kind: str, names: tuple[str, ...]) -> tuple[bytes,
 def record_bytes(run_id: str, kind: str, fields: Mapping[str, float]) -> bytes:
     """``tag_run(encode_record(kind, fields), run_id)`` as rclpy serializes it."""
     names = tuple(fields)
-    check_record_names(kind, names)
     head, values = _record_head(run_id, kind, names)
     return head + values.pack(*[float(fields[name]) for name in names])
 

@@ -151,7 +151,11 @@ class PLLNode(VinesNode):
         if self.finished or not self.guard.accepts_raw(topics.PLANT_EVENTS, data):
             return
         try:
-            record = topics.decode_record(self._decode_event(data))
+            view = self._decode_event(data)
+            dims = view.layout.dim  # dims[1].label is the kind: decode only what is used
+            if len(dims) > 1 and dims[1].label not in ("impact", topics.END_EVENT):
+                return
+            record = topics.decode_record(view)
             if record.kind == "impact":
                 f = record.fields
                 self.settle_window.add_impact(f["t"], f["wall"], f["rel_vel_before"])
